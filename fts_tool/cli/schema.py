@@ -1,0 +1,22 @@
+"""``fts schema KIND``: print the JSON Schema of an artefact kind."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import typer
+
+from . import app
+from .common import boundary
+
+
+@app.command("schema")
+@boundary
+def schema_cmd(
+    kind: str = typer.Argument(..., help="Artefact kind: plant, controller or report."),
+) -> None:
+    """Print the JSON Schema of an artefact kind on stdout."""
+    from ..artefacts import json_schema
+
+    sys.stdout.write(json.dumps(json_schema(kind), indent=2) + "\n")

@@ -1,0 +1,56 @@
+"""Nyquist figure of the LP-PID design with the constraint lines l1 and l2 (FTS paper Fig. 4)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+
+def save_pid_nyquist(design, path: str | os.PathLike[str]) -> None:  # type: ignore[no-untyped-def]
+    """Write the Nyquist curve of L with the unit circle, l1, l2 and -1/g_m to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+
+    L = design.loop()
+    low = design.omega <= design.crossover_rad_s
+    lines = design.lines
+    fig, ax = plt.subplots(figsize=(6.4, 6.0))
+    t = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.8, label="unit circle")
+    ax.plot(L[low].real, L[low].imag, color="C0", lw=1.4, label="L(jω), ω ≤ ω_c")
+    ax.plot(L[~low].real, L[~low].imag, color="C1", lw=1.4, label="L(jω), ω > ω_c")
+    # l1 through -1/g_m and the unit-circle point at -180 deg + phi_m
+    a, b = lines.l1_point, lines.l1_through
+    d = (b - a) / abs(b - a)
+    seg = np.array([a - 3 * d, a + 3 * d])
+    ax.plot(seg.real, seg.imag, "r--", lw=1, label="l1 (gain/phase margin)")
+    tp = lines.l2_tangent
+    tdir = 1j * tp
+    seg2 = np.array([tp - 3 * tdir, tp + 3 * tdir])
+    ax.plot(seg2.real, seg2.imag, "g--", lw=1, label="l2 (crossover)")
+    ax.plot([-1], [0], "kx")
+    ax.plot([a.real], [0], "r.")
+    ax.set_xlim(-2.5, 1.5)
+    ax.set_ylim(-3.0, 1.0)
+    ax.set_aspect("equal")
+    ax.grid(True, lw=0.3)
+    ax.set_xlabel("Re L(jω)")
+    ax.set_ylabel("Im L(jω)")
+    m = design.margins
+    ax.set_title(f"LP-PID: GM {m.gain_margin:.2f} ({m.gain_margin_db:.1f} dB), "
+                 f"PM {m.phase_margin_deg:.1f}°, f_c {m.crossover_hz:.0f} Hz", fontsize=10)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    tmp = f"{os.fspath(path)}.tmp{os.getpid()}"
+    ext = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
+    try:
+        fig.savefig(tmp, dpi=120, format=ext)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)

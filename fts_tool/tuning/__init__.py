@@ -1,0 +1,1 @@
+"""Controller synthesis: LP-PID with DOB and feedforward (FTS paper), IFF (IFF paper)."""

@@ -1,0 +1,80 @@
+"""Unit parsing and conversion at the edges of the tool.
+
+Everything inside fts is SI. Units written by users ("um", "µm", "kHz", "mV") are converted here,
+once, when a value enters or leaves the tool.
+"""
+
+from __future__ import annotations
+
+from .errors import InputError
+
+__all__ = ["UNITS", "parse_unit", "to_si", "from_si", "si_unit", "parse_quantity"]
+
+# unit -> (SI unit, factor to SI)
+UNITS: dict[str, tuple[str, float]] = {
+    "m": ("m", 1.0),
+    "mm": ("m", 1e-3),
+    "um": ("m", 1e-6),
+    "nm": ("m", 1e-9),
+    "V": ("V", 1.0),
+    "mV": ("V", 1e-3),
+    "kV": ("V", 1e3),
+    "A": ("A", 1.0),
+    "mA": ("A", 1e-3),
+    "N": ("N", 1.0),
+    "mN": ("N", 1e-3),
+    "rad": ("rad", 1.0),
+    "mrad": ("rad", 1e-3),
+    "urad": ("rad", 1e-6),
+    "Hz": ("Hz", 1.0),
+    "kHz": ("Hz", 1e3),
+    "s": ("s", 1.0),
+    "ms": ("s", 1e-3),
+    "us": ("s", 1e-6),
+}
+
+_ALIASES = {"µm": "um", "μm": "um", "micron": "um", "µrad": "urad", "μrad": "urad",
+            "µs": "us", "μs": "us", "hz": "Hz", "khz": "kHz", "v": "V", "mv": "mV"}
+
+
+def parse_unit(unit: str, *, where: str = "unit") -> str:
+    """Return the canonical spelling of ``unit`` or raise :class:`InputError` listing known ones."""
+    name = unit.strip()
+    name = _ALIASES.get(name, name)
+    if name not in UNITS:
+        known = ", ".join(UNITS)
+        raise InputError(f"unknown unit {unit!r}; expected one of: {known}", where=where)
+    return name
+
+
+def si_unit(unit: str) -> str:
+    """The SI unit a unit converts to ("um" -> "m")."""
+    return UNITS[parse_unit(unit)][0]
+
+
+def to_si(value: float, unit: str) -> float:
+    """Convert ``value`` given in ``unit`` to SI."""
+    return value * UNITS[parse_unit(unit)][1]
+
+
+def from_si(value: float, unit: str) -> float:
+    """Convert an SI ``value`` to ``unit``."""
+    return value / UNITS[parse_unit(unit)][1]
+
+
+def parse_quantity(text: str, *, default_unit: str, where: str = "value") -> float:
+    """Parse "0.01mm", "5 um" or "3.2" (in ``default_unit``) into an SI float."""
+    s = text.strip()
+    i = len(s)
+    while i > 0 and not (s[i - 1].isdigit() or s[i - 1] == "."):
+        i -= 1
+    number, unit = s[:i].strip(), s[i:].strip() or default_unit
+    try:
+        value = float(number)
+    except ValueError:
+        raise InputError(f"expected a number with an optional unit, found {text!r}",
+                         where=where) from None
+    if si_unit(unit) != si_unit(default_unit):
+        raise InputError(f"expected a quantity in {si_unit(default_unit)}, found unit {unit!r}",
+                         where=where)
+    return to_si(value, unit)

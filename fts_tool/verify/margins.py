@@ -1,0 +1,221 @@
+"""Stability margins of a loop transfer function L(j omega), MATLAB ``margin``/``allmargin`` style.
+
+Conventions (as MATLAB's Control System Toolbox):
+
+- gain margin: at every phase crossing (L on the negative real axis) gm = 1/|L|; the reported
+  margin is the one nearest 0 dB; no phase crossing -> ``inf``.
+- phase margin: at every gain crossing (|L| = 1) pm = 180 deg + angle(L), wrapped to (-180, 180];
+  the reported margin is the one nearest 0 deg; no gain crossing -> ``inf``.
+- delay margin: at every gain crossing pm_rad/omega_c (pm + 2 pi when pm < 0); the minimum.
+- stability margin: min |1 + L| = 1/Ms over the grid.
+
+Crossings found on the grid are refined to machine precision with ``scipy.optimize.brentq``
+when L is given as a function; with a measured FRF they are interpolated (log-frequency, linear
+in log|L| and in unwrapped phase).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputError
+
+__all__ = ["Margins", "loop_margins", "nyquist_unstable_closed_loop_poles", "bandwidth_hz"]
+
+LoopFn = Callable[[NDArray[np.float64]], NDArray[np.complex128]]
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Margins of one loop. Frequencies in rad/s (``*_rad_s``) with Hz properties."""
+
+    gain_margin: float
+    phase_margin_deg: float
+    phase_crossover_rad_s: float
+    gain_crossover_rad_s: float
+    delay_margin_s: float
+    stability_margin: float
+    peak_sensitivity: float
+    peak_complementary: float
+    gain_margins: NDArray[np.float64] = field(repr=False)
+    phase_crossovers_rad_s: NDArray[np.float64] = field(repr=False)
+    phase_margins_deg: NDArray[np.float64] = field(repr=False)
+    gain_crossovers_rad_s: NDArray[np.float64] = field(repr=False)
+    delay_margins_s: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def gain_margin_db(self) -> float:
+        return float(20 * np.log10(self.gain_margin)) if self.gain_margin > 0 else -np.inf
+
+    @property
+    def crossover_hz(self) -> float:
+        return self.gain_crossover_rad_s / (2 * np.pi)
+
+    @property
+    def phase_crossover_hz(self) -> float:
+        return self.phase_crossover_rad_s / (2 * np.pi)
+
+
+def _refine(fn: Callable[[float], float], a: float, b: float) -> float:
+    from scipy.optimize import brentq
+
+    fa, fb = fn(a), fn(b)
+    if fa == 0:
+        return a
+    if fb == 0 or np.sign(fa) == np.sign(fb):
+        return b
+    return float(brentq(fn, a, b, xtol=1e-14 * b, rtol=4 * np.finfo(float).eps))
+
+
+def _interp_root(x0: float, x1: float, y0: float, y1: float) -> float:
+    # linear in log(omega)
+    t = y0 / (y0 - y1)
+    return float(np.exp(np.log(x0) + t * (np.log(x1) - np.log(x0))))
+
+
+def loop_margins(loop: LoopFn | ArrayLike, omega: ArrayLike) -> Margins:
+    """Gain, phase and delay margins and peak sensitivities of a loop L.
+
+    Parameters
+    ----------
+    loop : callable or (n,) array_like of complex
+        L(j omega) as a function of omega (rad/s; crossings then refined exactly) or its values
+        on ``omega`` (a measured FRF; crossings interpolated).
+    omega : (n,) array_like, rad/s
+        Increasing grid; it must resolve every lightly damped mode
+        (see :func:`fts_tool.systems.frequency_grid`).
+    """
+    w = np.asarray(omega, dtype=float)
+    if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0) or w[0] <= 0:
+        raise InputError("expected an increasing grid of positive frequencies", where="omega")
+    fn: LoopFn | None = loop if callable(loop) else None
+    L = fn(w) if fn is not None else np.asarray(loop, dtype=complex)
+    if L.shape != w.shape:
+        raise InputError(f"expected L of shape {w.shape}, found {L.shape}", where="loop")
+    if not np.all(np.isfinite(L)):
+        raise InputError("loop response is not finite on the grid", where="loop")
+
+    mag = np.abs(L)
+    logmag = np.log(np.maximum(mag, 1e-300))
+    phase = np.unwrap(np.angle(L))
+
+    def at(x: float) -> complex:
+        if fn is not None:
+            return complex(fn(np.array([x]))[0])
+        lm = np.interp(np.log(x), np.log(w), logmag)
+        ph = np.interp(np.log(x), np.log(w), phase)
+        return complex(np.exp(lm) * np.exp(1j * ph))
+
+    # gain crossings: sign changes of log|L|
+    wc_list: list[float] = []
+    for i in np.flatnonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:])):
+        if fn is not None:
+            wc_list.append(_refine(lambda x: float(np.log(abs(at(x)))), w[i], w[i + 1]))
+        else:
+            wc_list.append(_interp_root(w[i], w[i + 1], logmag[i], logmag[i + 1]))
+    wc = np.array(wc_list)
+    pm = np.array([(np.degrees(np.angle(at(x))) + 180.0 + 180.0) % 360.0 - 180.0 for x in wc])
+    pm = np.where(pm == -180.0, 180.0, pm)
+
+    # phase crossings: unwrapped phase crosses an odd multiple of -180 deg
+    k = np.floor((phase + np.pi) / (2 * np.pi))  # branch index of phase + pi
+    wp_list: list[float] = []
+    for i in np.flatnonzero(k[:-1] != k[1:]):
+        level = 2 * np.pi * max(k[i], k[i + 1]) - np.pi
+        if fn is not None:
+            # Im L changes sign exactly where L crosses the negative real axis
+            def imag_rot(x: float, lev: float = level) -> float:
+                return float(np.imag(at(x) * np.exp(-1j * (lev + np.pi))))
+
+            wp_list.append(_refine(imag_rot, w[i], w[i + 1]))
+        else:
+            wp_list.append(_interp_root(w[i], w[i + 1], phase[i] - level, phase[i + 1] - level))
+    wp = np.array(wp_list)
+    gms = np.array([1.0 / abs(at(x)) for x in wp])
+
+    if gms.size:
+        j = int(np.argmin(np.abs(np.log(gms))))
+        gm, wgm = float(gms[j]), float(wp[j])
+    else:
+        gm, wgm = np.inf, np.nan
+    if pm.size:
+        j = int(np.argmin(np.abs(pm)))
+        pmr, wpm = float(pm[j]), float(wc[j])
+        dms = np.where(pm >= 0, np.radians(pm), np.radians(pm) + 2 * np.pi) / wc
+        dm = float(np.min(dms))
+    else:
+        pmr, wpm, dm = np.inf, np.nan, np.inf
+        dms = np.array([])
+
+    one_plus = np.abs(1.0 + L)
+    sm = float(np.min(one_plus))
+    mt = float(np.max(mag / np.maximum(one_plus, 1e-300)))
+    return Margins(
+        gain_margin=gm, phase_margin_deg=pmr, phase_crossover_rad_s=wgm,
+        gain_crossover_rad_s=wpm, delay_margin_s=dm, stability_margin=sm,
+        peak_sensitivity=1.0 / sm if sm > 0 else np.inf, peak_complementary=mt,
+        gain_margins=gms, phase_crossovers_rad_s=wp, phase_margins_deg=pm,
+        gain_crossovers_rad_s=wc, delay_margins_s=dms,
+    )
+
+
+def nyquist_unstable_closed_loop_poles(L: ArrayLike, omega: ArrayLike, *,
+                                       open_loop_unstable: int = 0,
+                                       origin_poles: int = 0) -> int:
+    """Number of closed-loop poles in the right half-plane from the Nyquist criterion.
+
+    Z = P - Phi/(2 pi), with Phi the phase change of 1 + L along the Nyquist contour:
+    twice the change over omega in (0, inf) (conjugate symmetry) minus ``origin_poles``*pi for
+    the indentation to the right of the poles at s = 0. The grid must start well below and end
+    well above crossover (|L| << 1 at the top), and resolve every resonance.
+
+    Parameters
+    ----------
+    L : (n,) array_like of complex
+        Loop response on ``omega``.
+    omega : (n,) array_like, rad/s
+    open_loop_unstable : int
+        P, the number of open-loop poles in the open right half-plane.
+    origin_poles : int
+        Number of open-loop poles at s = 0 (integrators).
+    """
+    g = 1.0 + np.asarray(L, dtype=complex)
+    if np.any(np.abs(g) == 0):
+        raise InputError("the loop passes through -1: marginally stable", where="loop")
+    delta = float(np.sum(np.angle(g[1:] / g[:-1])))
+    phi = 2 * delta - origin_poles * np.pi
+    z = open_loop_unstable - phi / (2 * np.pi)
+    zi = int(round(z))
+    if abs(z - zi) > 0.1:
+        raise InputError(f"Nyquist count is not an integer ({z:.2f}); the grid does not resolve "
+                         "the loop", where="loop", hint="use a denser or wider grid")
+    return zi
+
+
+def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3.0) -> float:
+    """First frequency (Hz) where |T| falls ``drop_db`` below its low-frequency value.
+
+    As MATLAB ``bandwidth``: the DC value is taken at the lowest grid frequency; ``inf`` when
+    the response never drops that far on the grid.
+    """
+    w = np.asarray(omega, dtype=float)
+    fn = T if callable(T) else None
+    values = fn(w) if fn is not None else np.asarray(T, dtype=complex)
+    db = 20 * np.log10(np.abs(values))
+    level = db[0] + drop_db
+    below = np.flatnonzero(db < level)
+    if below.size == 0:
+        return float("inf")
+    i = int(below[0])
+    if i == 0:
+        return float(w[0] / (2 * np.pi))
+    if fn is not None:
+        x = _refine(lambda x: float(20 * np.log10(abs(fn(np.array([x]))[0])) - level),
+                    w[i - 1], w[i])
+    else:
+        x = _interp_root(w[i - 1], w[i], db[i - 1] - level, db[i] - level)
+    return x / (2 * np.pi)

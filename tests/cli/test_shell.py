@@ -1,0 +1,73 @@
+"""CLI shell conventions (issue #2): stdout, stderr and exit code checked separately."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fts_tool import __version__
+
+from ..conftest import FTS_PLANT, run_fts, write_json
+
+
+def test_version():
+    r = run_fts("--version")
+    assert r.code == 0 and r.stdout.strip() == f"fts {__version__}" and r.stderr == ""
+
+
+def test_help_lists_subcommands():
+    r = run_fts("--help")
+    assert r.code == 0
+    for name in ("optimize", "identify", "tune", "verify", "schema"):
+        assert name in r.stdout
+
+
+def test_schema_plant_is_json_schema():
+    r = run_fts("schema", "plant")
+    assert r.code == 0 and r.stderr == ""
+    schema = json.loads(r.stdout)
+    assert "schema" in schema["properties"] and "model" in schema["properties"]
+
+
+def test_schema_unknown_kind():
+    r = run_fts("schema", "gizmo")
+    assert r.code == 2 and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and "plant, controller, report" in r.stderr
+
+
+@pytest.mark.parametrize("name", ["optimize"])
+def test_unimplemented_subcommands_say_so(name, tmp_path: Path):
+    r = run_fts(name, "anything", "--seed", "1", cwd=tmp_path)
+    assert r.code == 2 and r.stdout == ""
+    assert "not implemented yet" in r.stderr and r.stderr.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("edit, needle", [
+    (lambda d: d.update(schema="fts.plant/7"), "unsupported version"),
+    (lambda d: d.update(extra_field=1), "unknown field"),
+    (lambda d: d["model"]["params"].update(zeta="low"), "model.params.zeta"),
+])
+def test_bad_artefact_one_line_exit_2_no_output(edit, needle, tmp_path: Path):
+    data = json.loads(json.dumps(FTS_PLANT))
+    edit(data)
+    plant = write_json(tmp_path / "plant.json", data)
+    r = run_fts("tune", str(plant), "-o", str(tmp_path / "c.json"))
+    assert r.code == 2 and r.stdout == ""
+    assert needle in r.stderr and r.stderr.count("\n") == 1
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_nan_in_file_exit_2(tmp_path: Path):
+    p = tmp_path / "plant.json"
+    p.write_text(json.dumps(FTS_PLANT).replace("0.008", "NaN"))
+    r = run_fts("tune", str(p), "-o", str(tmp_path / "c.json"))
+    assert r.code == 2 and "finite number" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_bad_option_exit_2(tmp_path: Path):
+    r = run_fts("tune", "x.json", "--strategy", "lqr")
+    assert r.code == 2 and "lqr" in r.stderr and "pid, iff" in r.stderr
