@@ -402,7 +402,8 @@ def tune_pid(
         gain_margin=_finite(margins.gain_margin),
         gain_margin_db=_finite(margins.gain_margin_db),
         phase_margin_deg=_finite(margins.phase_margin_deg),
-        crossover_hz=_finite(margins.crossover_hz),
+        crossover_hz=_finite(float(np.min(margins.gain_crossovers_rad_s)) / (2 * np.pi)
+                             if margins.gain_crossovers_rad_s.size else None),
         phase_crossover_hz=_finite(margins.phase_crossover_hz),
         delay_margin_s=_finite(margins.delay_margin_s),
         bandwidth_hz=_finite(bw), bandwidth_with_ff_hz=_finite(bw_ff) if bw_ff else None,
