@@ -1,0 +1,80 @@
+"""`fts tune` through the real CLI (issue #3)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ..conftest import run_fts
+
+
+def test_tune_writes_artefact_and_summary(fts_plant_file: Path, tmp_path: Path):
+    out = tmp_path / "controller.json"
+    r = run_fts("tune", str(fts_plant_file), "-o", str(out), "--plot", str(tmp_path / "n.png"))
+    assert r.code == 0, r.stderr
+    assert r.stdout == ""  # results on stdout only with --json
+    assert "phase margin" in r.stderr and "wrote" in r.stderr
+    data = json.loads(out.read_text())
+    assert data["schema"] == "fts.controller/1" and data["strategy"] == "pid"
+    prov = data["provenance"]
+    assert prov["tool"] == "fts" and len(next(iter(prov["inputs"].values()))) == 64
+    assert {"numpy", "scipy", "control", "cvxpy"} <= set(prov["libraries"])
+    assert data["solver"]["status"] == "optimal" and data["solver"]["iterations"] > 0
+    assert (tmp_path / "n.png").stat().st_size > 10_000
+
+
+def test_tune_json_to_stdout(fts_plant_file: Path, tmp_path: Path):
+    r = run_fts("tune", str(fts_plant_file), "--json", "-o", str(tmp_path / "c.json"))
+    assert r.code == 0 and r.stderr == ""
+    assert json.loads(r.stdout)["pid"]["ki"] > 2.968e9
+
+
+def test_tune_default_output_in_cwd(fts_plant_file: Path, tmp_path: Path):
+    r = run_fts("tune", str(fts_plant_file), "-q", "--no-dob", "--no-ff", cwd=tmp_path)
+    assert r.code == 0 and r.stderr == "" and (tmp_path / "controller.json").exists()
+
+
+def test_tune_infeasible_exit_1(fts_plant_file: Path, tmp_path: Path):
+    out = tmp_path / "c.json"
+    r = run_fts("tune", str(fts_plant_file), "--crossover-hz", "3000", "--phase-margin", "80",
+                "-o", str(out))
+    assert r.code == 1 and r.stdout == ""
+    assert "binding constraint" in r.stderr and r.stderr.count("\n") == 1
+    assert not out.exists()
+
+
+def test_tune_bad_margin_exit_2(fts_plant_file: Path, tmp_path: Path):
+    r = run_fts("tune", str(fts_plant_file), "--gain-margin", "-1", "-o", str(tmp_path / "c"))
+    assert r.code == 2 and "--gain-margin" in r.stderr and r.stderr.count("\n") == 1
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_exported_c_header_compiles_and_matches_sosfilt(fts_plant_file: Path, tmp_path: Path):
+    """The header's reference implementation gives the same samples as scipy's sosfilt."""
+    from scipy.signal import sosfilt
+
+    header = tmp_path / "controller.h"
+    out = tmp_path / "c.json"
+    r = run_fts("tune", str(fts_plant_file), "-q", "-o", str(out), "--export-c", str(header))
+    assert r.code == 0, r.stderr
+    src = tmp_path / "main.c"
+    src.write_text('#include <stdio.h>\n#include "controller.h"\nint main(void){\n'
+                   "fts_feedback_state s = {{0}}; fts_dob_q_inverse_plant_state d = {{0}};\n"
+                   "for (int k = 0; k < 200; ++k) { double x = (k % 37) * 1e-7 - 1e-6;\n"
+                   'printf("%.17g %.17g\\n", fts_feedback_step(&s, x), '
+                   "fts_dob_q_inverse_plant_step(&d, x)); }\nreturn 0; }\n")
+    exe = tmp_path / "main"
+    subprocess.run(["cc", "-std=c99", "-O1", "-o", str(exe), str(src), f"-I{tmp_path}"],
+                   check=True)
+    got = np.loadtxt(subprocess.run([str(exe)], capture_output=True, text=True,
+                                    check=True).stdout.splitlines())
+    blocks = json.loads(out.read_text())["discrete"]["blocks"]
+    x = (np.arange(200) % 37) * 1e-7 - 1e-6
+    for col, name in enumerate(["feedback", "dob_q_inverse_plant"]):
+        ref = sosfilt(np.array(blocks[name]["sos"]), x)
+        np.testing.assert_allclose(got[:, col], ref, rtol=1e-9, atol=1e-12 * np.max(abs(ref)))
