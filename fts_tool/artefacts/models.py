@@ -334,24 +334,32 @@ class SolverRecord(_Frozen):
 
 
 class IffClassical(_Frozen):
+    """Classical IFF, C_d1 = K_d1/(g_inf s) (Eq. 10): optimal gain and maximum damping."""
+
     gain: float
     damping_max: float
+    integrator_gain: float = Field(description="K_d1/g_inf, the gain of C = K/s")
 
 
 class IffDesign(_Frozen):
     """Damping loop of the IFF paper (Eqs. 11-18)."""
 
-    beta: float
-    gain: float
+    beta: float = Field(description="feed-through, force units per actuator-input unit")
+    gain: float = Field(description="K_d2 of Eq. 15, rad/s")
+    integrator_gain: float = Field(description="K_d2/(g_inf + beta), the gain of C = K/s")
     damping_target: float | None
     damping_achieved: float
     zero_rad_s: float
     pole_rad_s: float
     extra_pole_rad_s: float
     classical: IffClassical
-    closed_form: dict[str, float] = Field(default_factory=dict)
-    actuator_stiffness_n_per_m: float
-    controller: TransferFunctionData = Field(description="equivalent controller, Eq. 18")
+    closed_form: dict[str, float] = Field(default_factory=dict,
+                                          description="Eqs. 11-17 values (physical plants)")
+    numerical: dict[str, float] = Field(default_factory=dict,
+                                        description="root-locus refined beta, gain, damping")
+    force_hf_gain: float = Field(description="g_inf = G_f(inf): K_a for the model of Sec. 2")
+    controller: TransferFunctionData = Field(description="equivalent controller, Eq. 18: "
+                                             "v = C_hat (u - F_s)")
 
 
 class TrackingDesign(_Frozen):

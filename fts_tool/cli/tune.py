@@ -42,6 +42,10 @@ def tune_cmd(
                                        help="tustin (pre-warped at crossover) or zoh."),
     damping: float = typer.Option(0.707, "--damping", help="Target damping ratio (IFF)."),
     classical: bool = typer.Option(False, "--classical", help="Classical IFF, beta = 0 (IFF)."),
+    beta: float = typer.Option(None, "--beta", help="Feed-through beta instead of the one from "
+                               "--damping (IFF; K_a(v-1) < beta < 0)."),
+    integral_gain: float = typer.Option(None, "--integral-gain", help="K_t1 of the plain "
+                                        "integral tracking loop reported for comparison (IFF)."),
     gain_margin_db: float = typer.Option(6.0, "--gain-margin-db",
                                          help="Minimum gain margin of the tracking loop, dB "
                                          "(IFF)."),
@@ -77,9 +81,10 @@ def tune_cmd(
 
         design = tune_iff(
             plant,  # type: ignore[arg-type]
-            damping=damping, classical=classical,
+            damping=damping, classical=classical, beta=beta,
             phase_margin_deg=60.0 if phase_margin is None else phase_margin,
-            gain_margin_db=gain_margin_db, sample_rate_hz=sample_rate_hz,
+            gain_margin_db=gain_margin_db, integral_gain=integral_gain,
+            sample_rate_hz=sample_rate_hz,
             discretization=discretization, where=str(plant_path))
     controller = with_provenance(design.controller,
                                  make_provenance(sys.argv, {"plant": plant_path}))
@@ -117,13 +122,20 @@ def _summary(c: Any, output: Path, extra: list[Path | None]) -> None:
         table.add_row("derivative pole", fmt(c.pid.derivative_pole_rad_s), "rad/s")
     if c.iff is not None:
         table.add_row("IFF beta", fmt(c.iff.beta), "N/m")
-        table.add_row("IFF gain K_d", fmt(c.iff.gain), "rad/s")
+        table.add_row("IFF gain K_d (K/s gain)",
+                      f"{fmt(c.iff.gain)} ({fmt(c.iff.integrator_gain)})", "rad/s")
+        table.add_row("extra real pole p", fmt(c.iff.extra_pole_rad_s), "rad/s")
         table.add_row("damping (target / achieved)",
                       f"{fmt(c.iff.damping_target, '.3f')} / {c.iff.damping_achieved:.3f}", "")
         table.add_row("classical IFF: K_d1 / zeta_max",
                       f"{c.iff.classical.gain:.4g} / {c.iff.classical.damping_max:.4f}", "")
     if c.tracking is not None:
-        table.add_row(f"tracking gain ({c.tracking.kind})", fmt(c.tracking.gain), "1/s")
+        table.add_row(f"tracking gain ({c.tracking.kind})", fmt(c.tracking.gain), "")
+        i = c.tracking.integral
+        if i:
+            table.add_row("  plain integral (Eq. 19): gain, GM, bandwidth",
+                          f"{i['gain']:.4g}, {fmt(i.get('gain_margin_db'), '.1f')} dB, "
+                          f"{i['bandwidth_hz']:.0f} Hz", "")
     if p is not None:
         table.add_row("gain margin", f"{fmt(p.gain_margin, '.3f')} "
                       f"({fmt(p.gain_margin_db, '.2f')} dB)", "abs (dB)")

@@ -6,6 +6,8 @@ import os
 
 import numpy as np
 
+from .bode import save_figure
+
 
 def save_pid_nyquist(design, path: str | os.PathLike[str]) -> None:  # type: ignore[no-untyped-def]
     """Write the Nyquist curve of L with the unit circle, l1, l2 and -1/g_m to ``path``."""
@@ -45,12 +47,4 @@ def save_pid_nyquist(design, path: str | os.PathLike[str]) -> None:  # type: ign
                  f"PM {m.phase_margin_deg:.1f}°, f_c {m.crossover_hz:.0f} Hz", fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    tmp = f"{os.fspath(path)}.tmp{os.getpid()}"
-    ext = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
-    try:
-        fig.savefig(tmp, dpi=120, format=ext)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    save_figure(fig, path)

@@ -78,3 +78,30 @@ def test_exported_c_header_compiles_and_matches_sosfilt(fts_plant_file: Path, tm
     for col, name in enumerate(["feedback", "dob_q_inverse_plant"]):
         ref = sosfilt(np.array(blocks[name]["sos"]), x)
         np.testing.assert_allclose(got[:, col], ref, rtol=1e-9, atol=1e-12 * np.max(abs(ref)))
+
+
+IFF_EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "iff_teo2014" / "plant.json"
+
+
+def test_tune_iff_cli(tmp_path: Path):
+    out = tmp_path / "c.json"
+    r = run_fts("tune", str(IFF_EXAMPLE), "--strategy", "iff", "--damping", "0.707",
+                "--integral-gain", "4e10", "-o", str(out), "--export-c", str(tmp_path / "c.h"))
+    assert r.code == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert data["strategy"] == "iff" and data["tracking"]["kind"] == "structured_pi"
+    assert data["iff"]["beta"] == pytest.approx(-6.98e7, rel=0.01)
+    assert set(data["discrete"]["blocks"]) == {"feedback", "iff"}
+    assert "fts_iff_step" in (tmp_path / "c.h").read_text()
+
+
+def test_tune_iff_bad_damping_exit_2(tmp_path: Path):
+    r = run_fts("tune", str(IFF_EXAMPLE), "--strategy", "iff", "--damping", "1.2",
+                "-o", str(tmp_path / "c.json"))
+    assert r.code == 2 and "--damping" in r.stderr and r.stderr.count("\n") == 1
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_tune_iff_without_force_channel_exit_2(fts_plant_file: Path, tmp_path: Path):
+    r = run_fts("tune", str(fts_plant_file), "--strategy", "iff", "-o", str(tmp_path / "c"))
+    assert r.code == 2 and "force_model" in r.stderr

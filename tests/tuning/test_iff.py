@@ -1,0 +1,236 @@
+"""Integral force feedback and structured PI tracking (issue #4; IFF paper Secs. 2-6)."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from fts_tool.artefacts import parse_artefact
+from fts_tool.errors import InputError
+from fts_tool.tuning.iff import (
+    beta_for_damping,
+    check_interlacing,
+    ciff_closed_form,
+    extra_pole_cardano,
+    physical_transfer_functions,
+    tune_iff,
+)
+
+PHYS = {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
+        "actuator_stiffness_n_per_m": 100e6, "damping_n_s_per_m": 10.0}
+LENS_FORCE = {"num": [2.141, 736.4, 6.072e6], "den": [1.0, 214.0, 5.606e6]}
+
+
+def plant_of(phys=PHYS):
+    return parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
+                           "physical": phys}, "plant")
+
+
+@pytest.fixture(scope="module")
+def table1():
+    return {zd: tune_iff(plant_of(), damping=zd,
+                         integral_gain=4.0e10 if zd == 0.707 else None).controller
+            for zd in (0.5, 0.707, 0.9)}
+
+
+def _independent_damping_loop_poles(c, phys=PHYS):
+    """Closed damping loop rebuilt with python-control from the artefact's beta and K_d2:
+    v = C_d2 (u - F_s - beta v), C_d2 = K_d2 / ((K_a + beta) s), G_Fsdelta of Eq. 7."""
+    m, kf, ka, cf = (phys["mass_kg"], phys["flexure_stiffness_n_per_m"],
+                     phys["actuator_stiffness_n_per_m"], phys["damping_n_s_per_m"])
+    s = control.tf("s")
+    g_fs = ka * (1 - ka / (m * s**2 + cf * s + ka + kf))
+    cd2 = c.iff.gain / ((ka + c.iff.beta) * s)
+    return control.feedback(cd2, g_fs + c.iff.beta).poles()
+
+
+def test_eq8_pole_and_zero():
+    """Eq. 28: omega_1 = 6.37 kHz, z_1 = 5.5 kHz."""
+    cf = ciff_closed_form(plant_of().physical)
+    assert cf["pole_rad_s"] / (2 * math.pi) == pytest.approx(6.37e3, rel=1e-3)
+    assert cf["zero_rad_s"] / (2 * math.pi) == pytest.approx(5.51e3, rel=1e-3)
+
+
+def test_ciff_eq11_eq12(table1):
+    """Sec. 5: K_d1 = 4.3e4 and zeta_max = 0.077 (Eqs. 11-12)."""
+    c = table1[0.5].iff.classical
+    assert c.gain == pytest.approx(4.30e4, rel=0.005)
+    assert c.damping_max == pytest.approx(0.077, rel=0.01)
+
+
+@pytest.mark.parametrize("zd, beta, kd2", [(0.5, -6.67e7, 5.65e4), (0.707, -6.98e7, 6.21e4),
+                                            (0.9, -7.13e7, 6.69e4)])
+def test_table1_rows(table1, zd, beta, kd2):
+    """Table 1 (analytic columns) within 1 %, and the damping of the damped poles, computed
+    independently from the artefact's beta and K_d2, within 0.01 of zeta_d."""
+    c = table1[zd]
+    assert c.iff.beta == pytest.approx(beta, rel=0.01)
+    assert c.iff.gain == pytest.approx(kd2, rel=0.01)
+    poles = _independent_damping_loop_poles(c)
+    cx = poles[np.abs(poles.imag) > 0]
+    assert np.all(np.abs(-cx.real / np.abs(cx) - zd) < 0.01)
+    assert c.iff.damping_achieved == pytest.approx(zd, abs=0.01)
+    # the numerical refinement hits the target exactly and stays close to the closed form
+    assert c.iff.numerical["damping"] == pytest.approx(zd, abs=1e-6)
+    assert c.iff.numerical["beta"] == pytest.approx(beta, rel=0.01)
+
+
+def test_extra_pole_cardano_vs_roots(table1):
+    """Eq. 27 (Cardano) against the real root of the damping loop, and REFERENCE.md's
+    p = 2.565e4 rad/s for zeta_d = 0.707."""
+    c = table1[0.707]
+    p = extra_pole_cardano(plant_of().physical, c.iff.gain, c.iff.beta)
+    poles = _independent_damping_loop_poles(c)
+    real = poles[np.abs(poles.imag) == 0].real
+    assert p == pytest.approx(-real[0], rel=1e-9)
+    assert p == pytest.approx(2.565e4, rel=0.002)
+    assert c.iff.extra_pole_rad_s == pytest.approx(p, rel=1e-9)
+    assert c.tracking.zero_rad_s == pytest.approx(p, rel=1e-9)
+
+
+def _tracking_loop(c, kt_tf):
+    ka = PHYS["actuator_stiffness_n_per_m"]
+    m, kf, cf = PHYS["mass_kg"], PHYS["flexure_stiffness_n_per_m"], PHYS["damping_n_s_per_m"]
+    s = control.tf("s")
+    den = m * s**2 + cf * s + ka + kf
+    g_d, g_fs = ka / den, ka * (1 - ka / den)
+    cd2 = c.iff.gain / ((ka + c.iff.beta) * s)
+    damped = control.minreal(cd2 * g_d / (1 + cd2 * (g_fs + c.iff.beta)), verbose=False)
+    return kt_tf * damped
+
+
+def test_integral_tracking_kt1(table1):
+    """Sec. 5: K_t1 = 4.0e10 on the zeta_d = 0.707 system: GM 20 dB, bandwidth 400 Hz (paper);
+    REFERENCE.md's model gives 20.9 dB and 381 Hz. Rebuilt with python-control."""
+    c = table1[0.707]
+    s = control.tf("s")
+    L = _tracking_loop(c, 4.0e10 / s)
+    gm, *_ = control.stability_margins(L)
+    bw = control.bandwidth(control.feedback(L, 1)) / (2 * math.pi)
+    assert 20 * math.log10(gm) == pytest.approx(20.9, abs=0.2)
+    assert bw == pytest.approx(381, rel=0.02)
+    i = c.tracking.integral
+    assert i["gain_margin_db"] == pytest.approx(20 * math.log10(gm), abs=1e-6)
+    assert i["bandwidth_hz"] == pytest.approx(bw, rel=1e-3)
+
+
+def test_structured_pi_pm60(table1):
+    """Eq. 27 PI at PM >= 60 deg: REFERENCE.md's model gives ~3 kHz, GM ~11.6 dB (the paper's
+    1200 Hz does not reproduce from its model). Re-verified with python-control."""
+    c = table1[0.707]
+    L = _tracking_loop(c, control.tf(c.tracking.num, c.tracking.den))
+    gm, pm, *_ = control.stability_margins(L)
+    bw = control.bandwidth(control.feedback(L, 1)) / (2 * math.pi)
+    assert pm >= 60 - 1e-3
+    assert 20 * math.log10(gm) >= 6.0
+    assert 20 * math.log10(gm) == pytest.approx(11.6, abs=0.5)
+    assert bw == pytest.approx(3000, rel=0.05)
+    assert c.predicted.bandwidth_hz == pytest.approx(bw, rel=1e-3)
+    assert bw > 1200  # more than the paper reports; see docs/reproduction.md
+    assert np.all(control.feedback(L, 1).poles().real < 0)
+
+
+def test_lens_ciff_eq34():
+    """Sec. 6.1: CIFF on Eq. 34 with C = K/s: K_d1 = 1500, zeta = 0.3 (paper); the root-locus
+    optimum of the model is K ~ 1500, zeta ~ 0.29 (REFERENCE.md)."""
+    plant = parse_artefact({"schema": "fts.plant/1", "model": {"num": [1.0], "den": [
+        1 / 5.606e6, 214 / 5.606e6, 1.0]}, "force_model": LENS_FORCE}, "plant")
+    c = tune_iff(plant, classical=True).controller
+    assert c.iff.classical.integrator_gain == pytest.approx(1500, rel=0.05)
+    assert c.iff.classical.damping_max == pytest.approx(0.29, abs=0.015)
+    # independent: damping of K/s loop at that gain, python-control
+    s = control.tf("s")
+    g = control.tf(LENS_FORCE["num"], LENS_FORCE["den"])
+    poles = control.feedback(c.iff.classical.integrator_gain / s, g).poles()
+    cx = poles[poles.imag > 0]
+    assert float(-cx[0].real / abs(cx[0])) == pytest.approx(c.iff.classical.damping_max,
+                                                            abs=1e-6)
+
+
+def test_two_mode_force_model():
+    """Sec. 5.1: a second mode at five times the first keeps the zero-pole ordering (Eq. 9);
+    IFF stays stable and the first mode reaches the target damping."""
+    ka, w1, w2, v1, v2 = 1e8, 2 * math.pi * 1000, 2 * math.pi * 5000, 0.25, 0.1
+    # G_Fsdelta = K_a (1 - v1/(1 + s^2/w1^2) - v2/(1 + s^2/w2^2))   (Eq. 9)
+    d1, d2 = np.array([1 / w1**2, 2e-3 / w1, 1]), np.array([1 / w2**2, 2e-3 / w2, 1])
+    den = np.polymul(d1, d2)
+    num = ka * np.polysub(np.polysub(den, v1 * np.pad(d2, (2, 0))), v2 * np.pad(d1, (2, 0)))
+    plant = parse_artefact({"schema": "fts.plant/1", "model": {"num": [1.0e-6],
+                            "den": den.tolist()}, "force_model": {"num": num.tolist(),
+                                                                  "den": den.tolist()}}, "plant")
+    check_interlacing((num, den), where="test")
+    c = tune_iff(plant, damping=0.5).controller
+    assert c.iff.damping_achieved == pytest.approx(0.5, abs=0.01)
+    assert c.predicted.closed_loop_stable
+
+
+def test_interlacing_violation_refused():
+    with pytest.raises(InputError, match="interlacing"):
+        check_interlacing((np.array([1.0, 0.1, 4e6]), np.array([1.0, 0.1, 1e6])), where="f")
+    plant = parse_artefact({"schema": "fts.plant/1", "model": {"num": [1.0], "den": [1, 1, 1e6]},
+                            "force_model": {"num": [1.0, 0.1, 4e6], "den": [1, 0.1, 1e6]}},
+                           "plant")
+    with pytest.raises(InputError, match="interlacing"):
+        tune_iff(plant)
+
+
+@pytest.mark.parametrize("kwargs, where", [({"damping": 1.0}, "--damping"),
+                                           ({"damping": 0.0}, "--damping"),
+                                           ({"beta": 1e7}, "--beta"),
+                                           ({"beta": -8e7}, "--beta"),
+                                           ({"damping": 0.05}, "--damping")])
+def test_bad_iff_inputs(kwargs, where):
+    with pytest.raises(InputError, match=where):
+        tune_iff(plant_of(), **kwargs)
+
+
+def test_negative_mass_refused():
+    with pytest.raises(InputError, match="mass_kg"):
+        plant_of({**PHYS, "mass_kg": -1.0})
+
+
+def test_eq17_inverts_eq14():
+    p = plant_of().physical
+    from fts_tool.tuning.iff import oiff_closed_form
+
+    for zd in (0.2, 0.5, 0.8):
+        assert oiff_closed_form(p, beta_for_damping(p, zd))["damping_max"] == pytest.approx(zd)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mass=st.floats(0.01, 2.0), k_total=st.floats(1e6, 500e6), ratio=st.floats(0.3, 0.95),
+       zd=st.floats(0.05, 0.95), zeta0=st.floats(0.0, 0.01))
+def test_property_damping_and_margins(mass, k_total, ratio, zd, zeta0):
+    """Random physical plants (k_f/k in 0.3-0.95): the achieved damping matches zeta_d within
+    0.01 and the tracking loop meets PM 60 deg / GM 6 dB re-verified with python-control."""
+    kf, ka = ratio * k_total, (1 - ratio) * k_total
+    phys = {"mass_kg": mass, "flexure_stiffness_n_per_m": kf, "actuator_stiffness_n_per_m": ka,
+            "damping_n_s_per_m": 2 * zeta0 * math.sqrt(k_total * mass)}
+    w1, z1 = math.sqrt(k_total / mass), math.sqrt(kf / mass)
+    assume(zd > (w1 - z1) / (2 * z1) + 0.01)  # beyond classical IFF: needs beta < 0
+    c = tune_iff(plant_of(phys), damping=zd).controller
+    poles = _independent_damping_loop_poles(c, phys)
+    cx = poles[poles.imag > 0]
+    first = cx[np.argmin(np.abs(cx))]
+    assert float(-first.real / abs(first)) == pytest.approx(zd, abs=0.01)
+    s = control.tf("s")
+    den = mass * s**2 + phys["damping_n_s_per_m"] * s + k_total
+    cd2 = c.iff.gain / ((ka + c.iff.beta) * s)
+    damped = cd2 * (ka / den) / (1 + cd2 * (ka * (1 - ka / den) + c.iff.beta))
+    L = control.tf(c.tracking.num, c.tracking.den) * control.minreal(damped, verbose=False)
+    gm, pm, *_ = control.stability_margins(L)
+    assert pm >= 60 - 0.01 and 20 * math.log10(gm) >= 6 - 0.01
+    assert np.all(control.feedback(L, 1).poles().real < 0)
+
+
+def test_physical_tfs_eq3_to_7():
+    fp = physical_transfer_functions(plant_of().physical)
+    s = 1j * 2 * math.pi * 1234.0
+    g_dfa = 1 / (0.25 * s**2 + 10 * s + 4e8)
+    gf = np.polyval(fp.force[0], s) / np.polyval(fp.force[1], s)
+    assert gf == pytest.approx(1e8 * (1 - 1e8 * g_dfa), rel=1e-12)
