@@ -35,6 +35,7 @@ def _root(
 from . import schema as _schema  # noqa: E402,F401  (registers commands)
 from . import stubs as _stubs  # noqa: E402,F401
 from . import tune as _tune  # noqa: E402,F401
+from . import verify as _verify  # noqa: E402,F401
 
 
 def main() -> None:

@@ -49,6 +49,8 @@ __all__ = [
     "damping_loop_poles",
     "max_damping_gain",
     "check_interlacing",
+    "force_loop_plant",
+    "damped_plant",
     "tune_iff",
 ]
 
@@ -212,7 +214,8 @@ class IffResult:
             title="IFF + structured PI: tracking loop")
 
 
-def _plant_from(plant: Plant, where: str) -> ForceLoopPlant:
+def force_loop_plant(plant: Plant, where: str = "plant") -> ForceLoopPlant:
+    """Position and force channels of an IFF plant (physical, or model + force_model)."""
     if plant.physical is not None:
         return physical_transfer_functions(plant.physical)
     if plant.model is None or plant.force_model is None:
@@ -226,7 +229,7 @@ def _plant_from(plant: Plant, where: str) -> ForceLoopPlant:
     return ForceLoopPlant(pos, frc)
 
 
-def _damped_plant(fp: ForceLoopPlant, gain: float, beta: float) -> Tf:
+def damped_plant(fp: ForceLoopPlant, gain: float, beta: float) -> Tf:
     """u -> d with the damping loop closed: C_d2 G_d / (1 + C_d2 (G_f + beta))."""
     nd, dd = fp.position
     nf, df = fp.force
@@ -335,7 +338,7 @@ def tune_iff(
     if not gain_margin_db > 0:
         raise InputError(f"expected a positive gain margin in dB, found {gain_margin_db}",
                          where="--gain-margin-db")
-    fp = _plant_from(plant, where)
+    fp = force_loop_plant(plant, where)
     g_inf, g_0 = fp.force_hf_gain, fp.force_dc_gain
     if g_inf <= 0:
         raise InputError("IFF needs a force channel with a feed-through (biproper, positive "
@@ -406,7 +409,7 @@ def tune_iff(
     pole_w = float(np.min(np.abs(np.roots(df))))
 
     # --- tracking: structured PI (Eq. 27) and plain integral (Eq. 19) ------------------------
-    damped = _damped_plant(fp, k_used, b_used)
+    damped = damped_plant(fp, k_used, b_used)
     dens = [damped[1]]
     f_hi = max(abs(r) for r in np.roots(damped[1])) / (2 * np.pi) * 50
     omega = frequency_grid(f_hi / 1e7, f_hi, 6000, dens, per_mode=1000)
@@ -467,6 +470,13 @@ def tune_iff(
     )
     tracking = TrackingDesign(kind="structured_pi", gain=kt2, zero_rad_s=p_extra,
                               num=ct2[0].tolist(), den=ct2[1].tolist(), integral=integral)
+    fastest = float(np.max(np.abs(poles)))
+    warnings = []
+    if fastest > 2 * np.pi * sample_rate_hz / 10:
+        warnings.append(f"the damping loop's fastest pole ({fastest / (2 * np.pi):.3g} Hz) is "
+                        f"above a tenth of the {sample_rate_hz:g} Hz sample rate: implement the "
+                        "IFF loop in analog electronics (as the paper does) or sample it faster; "
+                        "the discrete 'iff' block is only valid at a higher rate")
     discrete = discretize_blocks({"feedback": ct2, "iff": c_hat}, sample_rate_hz,
                                  discretization, prewarp_hz=predicted.crossover_hz)
     controller = Controller(
@@ -476,6 +486,7 @@ def tune_iff(
         specs={"damping": damping, "classical": classical, "phase_margin_deg": phase_margin_deg,
                "gain_margin_db": gain_margin_db, "sample_rate_hz": sample_rate_hz,
                "discretization": discretization, "beta": beta},
+        warnings=warnings,
     )
     return IffResult(controller, fp, damped, m_pi, omega, integral)
 

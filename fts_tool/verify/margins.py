@@ -199,14 +199,16 @@ def nyquist_unstable_closed_loop_poles(L: ArrayLike, omega: ArrayLike, *,
 def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3.0) -> float:
     """First frequency (Hz) where |T| falls ``drop_db`` below its low-frequency value.
 
-    As MATLAB ``bandwidth``: the DC value is taken at the lowest grid frequency; ``inf`` when
-    the response never drops that far on the grid.
+    As MATLAB ``bandwidth``: relative to the DC gain, evaluated at s = j 1e-6 omega[0] when T is
+    a function (at the lowest grid frequency for sampled data); ``inf`` when the response never
+    drops that far on the grid.
     """
     w = np.asarray(omega, dtype=float)
     fn = T if callable(T) else None
     values = fn(w) if fn is not None else np.asarray(T, dtype=complex)
     db = 20 * np.log10(np.abs(values))
-    level = db[0] + drop_db
+    dc = 20 * np.log10(abs(fn(np.array([w[0] * 1e-6]))[0])) if fn is not None else db[0]
+    level = dc + drop_db
     below = np.flatnonzero(db < level)
     if below.size == 0:
         return float("inf")

@@ -1,0 +1,78 @@
+"""Rate-independent Bouc-Wen hysteresis on the actuator input.
+
+    dh = alpha dv - beta |dv| h - gamma dv |h|         (n = 1; v = command, h in v's units)
+
+The plant is driven by v - h. The update uses only increments dv, so the loop does not depend
+on the rate (as for piezo stacks below their dynamics). ``beta = gamma = shape / U`` for an input
+half-span U, and ``alpha`` is calibrated so that the hysteresis *strength* equals the requested
+fraction: the widest gap between the descending and ascending branches of v - h over a
+steady-state full-span cycle, divided by the span of v - h. Piezo stacks are 0.10-0.15.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+
+__all__ = ["BoucWen", "calibrate_bouc_wen", "hysteresis_strength"]
+
+
+@dataclass(frozen=True)
+class BoucWen:
+    alpha: float
+    beta: float
+    gamma: float
+    n: int = 1
+
+    def step(self, h: NDArray[np.float64], dv: NDArray[np.float64]) -> NDArray[np.float64]:
+        """One increment of the state (vectorised over a batch)."""
+        return h + self.alpha * dv - self.beta * np.abs(dv) * h - self.gamma * dv * np.abs(h)
+
+    def run(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        h = np.zeros_like(v)
+        for k in range(1, v.size):
+            h[k] = self.step(h[k - 1], v[k] - v[k - 1])
+        return h
+
+    def as_dict(self) -> dict[str, float]:
+        return {k: float(x) for k, x in asdict(self).items()}
+
+
+def hysteresis_strength(model: BoucWen, half_span: float, n: int = 2000) -> float:
+    """Widest branch gap of v - h over a full-span cycle, relative to the span of v - h."""
+    t = np.linspace(0, 3, 3 * n + 1)
+    v = half_span * np.sin(2 * np.pi * t)
+    out = v - model.run(v)
+    last = slice(2 * n, 3 * n + 1)  # third cycle: steady state
+    vv, oo = v[last], out[last]
+    dv = np.gradient(vv)
+    grid = np.linspace(-0.999 * half_span, 0.999 * half_span, 201)
+    up, down = dv > 0, dv < 0
+    iu, idn = np.argsort(vv[up]), np.argsort(vv[down])
+    o_up = np.interp(grid, vv[up][iu], oo[up][iu])
+    o_dn = np.interp(grid, vv[down][idn], oo[down][idn])
+    return float(np.max(np.abs(o_dn - o_up)) / (np.max(oo) - np.min(oo)))
+
+
+def calibrate_bouc_wen(strength: float, half_span: float, shape: float = 1.0) -> BoucWen:
+    """Bouc-Wen parameters giving ``strength`` for an input half-span ``half_span``."""
+    if not 0 <= strength < 0.5:
+        raise InputError(f"expected a hysteresis strength in [0, 0.5), found {strength}",
+                         where="--hysteresis")
+    if not half_span > 0:
+        raise InputError("expected a positive input span for the hysteresis", where="hysteresis")
+    b = shape / half_span
+    if strength == 0:
+        return BoucWen(0.0, b, b)
+    lo, hi = 0.0, 2.0
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if hysteresis_strength(BoucWen(mid, b, b), half_span, 1000) < strength:
+            lo = mid
+        else:
+            hi = mid
+    return BoucWen(0.5 * (lo + hi), b, b)

@@ -1,0 +1,222 @@
+"""Sampled-data simulation of the closed loops, vectorised over a batch of plants.
+
+The plant is discretised exactly for a zero-order-hold input (the DAQ's DAC); controller blocks
+run as the artefact's discrete transfer functions in Direct Form II transposed. Algebraic loops
+(a block with direct feed-through inside a loop, e.g. the DOB's Q or the IFF controller with the
+force sensor's feed-through) are solved exactly each sample, as a real-time target would with
+an analog loop; ``computation_delay`` instead applies every command one sample late.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .hysteresis import BoucWen
+
+__all__ = ["DiscreteFilter", "DiscretePlant", "discretize_plant", "simulate_pid",
+           "simulate_iff", "SimResult"]
+
+
+class DiscreteFilter:
+    """DF-II-transposed filter b(z)/a(z), state per batch member."""
+
+    def __init__(self, num: list[float] | NDArray[np.float64], den: list[float] | NDArray[
+            np.float64], batch: int):
+        b = np.asarray(num, float)
+        a = np.asarray(den, float)
+        n = max(a.size, b.size)
+        self.b = np.pad(b, (n - b.size, 0)) / a[0]
+        self.a = np.pad(a, (n - a.size, 0)) / a[0]
+        self.z = np.zeros((batch, n - 1))
+
+    @property
+    def b0(self) -> float:
+        return float(self.b[0])
+
+    def peek(self) -> NDArray[np.float64]:
+        """Output contribution of the state: y = b0 x + peek()."""
+        return self.z[:, 0] if self.z.shape[1] else np.zeros(self.z.shape[0])
+
+    def step(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        y = self.b[0] * x + self.peek()
+        n = self.z.shape[1]
+        if n:
+            z = self.z
+            new = np.empty_like(z)
+            new[:, :-1] = z[:, 1:] + np.outer(x, self.b[1:n]) - np.outer(y, self.a[1:n])
+            new[:, -1] = self.b[n] * x - self.a[n] * y
+            self.z = new
+        return y
+
+
+@dataclass
+class DiscretePlant:
+    """x+ = A x + B v, y = C x + D v; arrays carry a leading batch axis."""
+
+    A: NDArray[np.float64]
+    B: NDArray[np.float64]
+    C: NDArray[np.float64]
+    D: NDArray[np.float64]
+
+    def output(self, x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.einsum("bn,bn->b", self.C, x) + self.D * v
+
+    def advance(self, x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.einsum("bij,bj->bi", self.A, x) + self.B * v[:, None]
+
+
+def discretize_plant(tfs: list[tuple[NDArray[np.float64], NDArray[np.float64]]],
+                     sample_rate_hz: float) -> DiscretePlant:
+    """ZOH discretisation of a batch of SISO transfer functions of equal order."""
+    from scipy.linalg import matrix_balance
+    from scipy.signal import cont2discrete, tf2ss
+
+    As, Bs, Cs, Ds = [], [], [], []
+    for num, den in tfs:
+        # balance the companion form: SI coefficients (4e8 rad^2/s^2, 1e-6 m/V) otherwise
+        # give state scales 12 orders apart and a badly conditioned matrix exponential
+        a, b, c, d = tf2ss(num, den)
+        a, t = matrix_balance(a, permute=False)
+        b, c = np.linalg.solve(t, b), c @ t
+        ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), 1.0 / sample_rate_hz, method="zoh")
+        As.append(ad)
+        Bs.append(bd[:, 0])
+        Cs.append(cd[0])
+        Ds.append(float(dd[0, 0]))
+    return DiscretePlant(np.array(As), np.array(Bs), np.array(Cs), np.array(Ds))
+
+
+@dataclass
+class SimResult:
+    t: NDArray[np.float64]
+    r: NDArray[np.float64]
+    y: NDArray[np.float64]  # (batch, n)
+    u: NDArray[np.float64]  # (batch, n)
+
+    @property
+    def error(self) -> NDArray[np.float64]:
+        return self.r[None, :] - self.y
+
+
+def _delay_line(delay_samples: int, batch: int) -> list[NDArray[np.float64]]:
+    return [np.zeros(batch) for _ in range(delay_samples)]
+
+
+def _apply(v: NDArray[np.float64], line: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    if not line:
+        return v
+    line.append(v)
+    return line.pop(0)
+
+
+def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDArray[np.float64],
+                 *, feedback: tuple, feedforward: tuple | None = None,
+                 dob: tuple[tuple, tuple] | None = None, hysteresis: BoucWen | None = None,
+                 saturation: float | None = None, noise: NDArray[np.float64] | None = None,
+                 delay_samples: int = 0, computation_delay: bool = False,
+                 sample_rate_hz: float) -> SimResult:
+    """PID (+ feedforward F_c r) (+ DOB: d = (Q/P_m) y - Q u, u = u_c - d), Fig. 3.
+
+    ``disturbance`` is added at the plant input (input units), ``noise`` to the measurement.
+    """
+    batch = plant.A.shape[0]
+    n = r.size
+    x = np.zeros((batch, plant.A.shape[1]))
+    C = DiscreteFilter(*feedback, batch)
+    F = DiscreteFilter(*feedforward, batch) if feedforward else None
+    if dob:
+        Q = DiscreteFilter(*dob[0], batch)
+        Qi = DiscreteFilter(*dob[1], batch)
+    h = np.zeros(batch)
+    v_prev = np.zeros(batch)
+    line = _delay_line(delay_samples + (1 if computation_delay else 0), batch)
+    ys, us = np.empty((batch, n)), np.empty((batch, n))
+    for k in range(n):
+        y = plant.output(x, np.zeros(batch))
+        ym = y + (noise[:, k] if noise is not None else 0.0)
+        uc = C.step(r[k] - ym)
+        if F is not None:
+            uc = uc + F.step(np.full(batch, r[k]))
+        if dob:
+            qi = Qi.step(ym)
+            # u = u_c - (qi - (b0 u + z0))  ->  u (1 - b0) = u_c - qi + z0
+            u = (uc - qi + Q.peek()) / (1.0 - Q.b0)
+            Q.step(u)
+        else:
+            u = uc
+        ua = _apply(u, line)
+        if saturation is not None:
+            ua = np.clip(ua, -saturation, saturation)
+        if hysteresis is not None:
+            h = hysteresis.step(h, ua - v_prev)
+        v_prev = ua
+        ys[:, k], us[:, k] = y, ua
+        x = plant.advance(x, ua - h + disturbance[k])
+    t = np.arange(n) / sample_rate_hz
+    return SimResult(t, r, ys, us)
+
+
+def simulate_iff(position: DiscretePlant, force: DiscretePlant, r: NDArray[np.float64],
+                 disturbance: NDArray[np.float64], *, tracking: tuple, iff: tuple,
+                 hysteresis: BoucWen | None = None, saturation: float | None = None,
+                 noise: NDArray[np.float64] | None = None, oversample: int = 1,
+                 sample_rate_hz: float) -> SimResult:
+    """Structured PI u = C_t (r - d) around the IFF loop v = C_hat (u - F_s) (Eq. 18).
+
+    The damping loop runs ``oversample`` times faster than the tracking controller (which is
+    held between its samples): the paper's damping loop is analog, and with beta < 0 its
+    equivalent controller has a fast real pole that a slow sampled realisation cannot carry.
+    ``position``/``force`` and ``iff`` must be discretised at ``oversample * sample_rate_hz``.
+    The sensor force has a feed-through (F_s = ... + D delta), so v solves an algebraic loop
+    each step; with hysteresis the Bouc-Wen increment is linear in dv for a given sign of dv,
+    so the sign-consistent solution is exact.
+    """
+    batch = position.A.shape[0]
+    n = r.size
+    xp = np.zeros((batch, position.A.shape[1]))
+    xf = np.zeros((batch, force.A.shape[1]))
+    Ct = DiscreteFilter(*tracking, batch)
+    Ch = DiscreteFilter(*iff, batch)
+    h = np.zeros(batch)
+    v_prev = np.zeros(batch)
+    D = force.D
+    ys, us = np.empty((batch, n)), np.empty((batch, n))
+    for k in range(n):
+        y = position.output(xp, np.zeros(batch))
+        ym = y + (noise[:, k] if noise is not None else 0.0)
+        u = Ct.step(r[k] - ym)
+        for _ in range(oversample):
+            fs0 = np.einsum("bn,bn->b", force.C, xf)  # force without the feed-through term
+            b0, z0 = Ch.b0, Ch.peek()
+            if hysteresis is None:
+                v = (b0 * (u - fs0) + z0) / (1.0 + b0 * D)
+                h_new = h
+            else:
+                hw = hysteresis
+                # h_new = h + (v - v_prev) g_s, g_s = alpha - beta s h - gamma |h|
+                v = np.empty(batch)
+                h_new = np.empty(batch)
+                done = np.zeros(batch, dtype=bool)
+                for sgn in (1.0, -1.0):
+                    g = hw.alpha - hw.beta * sgn * h - hw.gamma * np.abs(h)
+                    cand = (b0 * (u - fs0 + D * h - D * v_prev * g) + z0) / (
+                        1.0 + b0 * D - b0 * D * g)
+                    ok = ~done & (np.sign(cand - v_prev) * sgn >= 0)
+                    v[ok] = cand[ok]
+                    h_new[ok] = h[ok] + (cand[ok] - v_prev[ok]) * g[ok]
+                    done |= ok
+                if not np.all(done):
+                    v[~done], h_new[~done] = v_prev[~done], h[~done]
+            if saturation is not None:
+                v = np.clip(v, -saturation, saturation)
+            delta = v - h_new + disturbance[k]
+            Ch.step(u - (fs0 + D * delta))
+            h, v_prev = h_new, v
+            xp = position.advance(xp, delta)
+            xf = force.advance(xf, delta)
+        ys[:, k], us[:, k] = y, v_prev
+    t = np.arange(n) / sample_rate_hz
+    return SimResult(t, r, ys, us)

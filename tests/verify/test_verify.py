@@ -1,0 +1,192 @@
+"""Closed-loop verification (issue #5): FTS paper Fig. 7 ordering, checks, Monte-Carlo, IFF."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from fts_tool.artefacts import parse_artefact
+from fts_tool.errors import InputError
+from fts_tool.tuning.iff import tune_iff
+from fts_tool.tuning.pid import tune_pid
+from fts_tool.verify.hysteresis import BoucWen, calibrate_bouc_wen, hysteresis_strength
+from fts_tool.verify.requirements import Requirements
+from fts_tool.verify.run import VerifyOptions, verify
+from fts_tool.verify.simulate import discretize_plant
+
+from ..conftest import FTS_PLANT
+
+
+@pytest.fixture(scope="module")
+def fts():
+    plant = parse_artefact(FTS_PLANT, "plant")
+    return plant, tune_pid(plant).controller
+
+
+@pytest.fixture(scope="module")
+def fts_result(fts):
+    return verify(*fts)
+
+
+def test_fig7_ordering_and_magnitudes(fts_result):
+    """Fig. 7 (100 Hz, 5 um sine, default 12 % Bouc-Wen): PID > PID+FF > PID+FF+DOB and each
+    within a factor 1.6 of the paper's +/-0.85, 0.35, 0.18 um."""
+    tr = fts_result.report.metrics["tracking"]
+    e = {k: tr[k]["sine"]["max_abs_error_m"] for k in ("pid", "pid+ff", "pid+ff+dob")}
+    assert e["pid"] > e["pid+ff"] > e["pid+ff+dob"]
+    for key, paper in (("pid", 0.85e-6), ("pid+ff", 0.35e-6), ("pid+ff+dob", 0.18e-6)):
+        assert paper / 1.6 <= e[key] <= paper * 1.6, (key, e[key])
+
+
+def test_report_metrics_and_default_checks(fts_result, fts):
+    rep = fts_result.report
+    m = rep.metrics
+    assert rep.passed
+    names = {c.name for c in rep.checks}
+    assert {"closed_loop_stable", "dob_loop_stable", "gain_margin", "phase_margin_deg",
+            "crossover_hz"} <= names
+    for key in ("gain_margin", "gain_margin_db", "phase_margin_deg", "crossover_hz",
+                "delay_margin_s", "stability_margin", "bandwidth_hz", "closed_loop_stable"):
+        assert key in m
+    # the verify margins equal tune's predicted ones (same loop, independent code path)
+    assert m["phase_margin_deg"] == pytest.approx(fts[1].predicted.phase_margin_deg, abs=1e-6)
+    # linear continuous PID error ~ REFERENCE.md's linear value (0.97 um with Eq. 20)
+    assert m["continuous"]["pid"]["sine"]["max_abs_error_m"] == pytest.approx(1e-6, rel=0.2)
+    # the DOB lowers the margins at the plant input: reported, with the loop stable
+    assert m["dob_loop"]["phase_margin_deg"] < m["phase_margin_deg"]
+    assert m["dob_loop"]["closed_loop_stable"]
+    h = rep.settings["hysteresis"]
+    assert h["model"] == "bouc-wen" and h["strength"] == 0.12 and h["alpha"] > 0
+
+
+def test_unmeetable_spec_fails(fts):
+    rep = verify(*fts, Requirements(phase_margin_min_deg=80)).report
+    assert not rep.passed
+    failed = [c for c in rep.checks if not c.passed]
+    assert [c.name for c in failed] == ["phase_margin_deg"]
+
+
+def test_tracking_requirement_per_scenario(fts):
+    req = Requirements(tracking_error_max_m=0.3e-6, scenarios={"step": {
+        "tracking_error_max_m": 1e-9}})
+    rep = verify(*fts, req, VerifyOptions(scenarios=("sine", "step"))).report
+    by = {c.name: c for c in rep.checks}
+    assert by["max_abs_error[pid+ff+dob/sine]"].passed
+    assert by["max_abs_error[pid+ff+dob/sine]"].limit == 0.3e-6
+    assert by["max_abs_error[pid+ff+dob/step]"].limit == 1e-9
+
+
+def test_units_mismatch_refused(fts):
+    plant, ctrl = fts
+    other = parse_artefact({**FTS_PLANT, "units": {"input": "V", "output": "rad"}}, "plant")
+    with pytest.raises(InputError, match="units mismatch"):
+        verify(other, ctrl)
+
+
+def test_unstable_open_loop_frf_needs_pole_count():
+    """P = 2/(s - 1) with C = 1 is closed-loop stable, but as an FRF alone the Nyquist curve
+    encircles -1 counter-clockwise: without the unstable-pole count this is refused."""
+    w = np.geomspace(1e-3, 1e3, 3000)
+    g = 2 / (1j * w - 1)
+    plant = parse_artefact({"schema": "fts.plant/1", "frf": {
+        "freq_hz": (w / (2 * np.pi)).tolist(), "re": g.real.tolist(), "im": g.imag.tolist()}},
+        "plant")
+    ctrl = parse_artefact({"schema": "fts.controller/1", "feedback": {"num": [1.0],
+                                                                       "den": [1.0]}})
+    with pytest.raises(InputError, match="open-loop-unstable-poles"):
+        verify(plant, ctrl, options=VerifyOptions(use_frf=True))
+    rep = verify(plant, ctrl, options=VerifyOptions(use_frf=True,
+                                                    open_loop_unstable_poles=1)).report
+    assert rep.metrics["closed_loop_stable"]
+
+
+def test_frf_verification_matches_model(fts):
+    plant, ctrl = fts
+    f = np.geomspace(1, 1e5, 6000)
+    from fts_tool.systems import freq_response
+
+    g = freq_response(plant.model.num, plant.model.den, 2 * np.pi * f)
+    frf_plant = parse_artefact({**FTS_PLANT, "frf": {"freq_hz": f.tolist(), "re": g.real.tolist(),
+                                                     "im": g.imag.tolist()}}, "plant")
+    m_frf = verify(frf_plant, ctrl, options=VerifyOptions(use_frf=True)).report.metrics
+    m = verify(plant, ctrl).report.metrics
+    assert m_frf["gain_margin"] == pytest.approx(m["gain_margin"], rel=1e-3)
+    assert m_frf["phase_margin_deg"] == pytest.approx(m["phase_margin_deg"], abs=0.05)
+
+
+def test_monte_carlo(fts):
+    rep = verify(*fts, options=VerifyOptions(monte_carlo=16, seed=1)).report
+    mc = rep.metrics["monte_carlo"]
+    assert mc["samples"] == 16 and 0 <= mc["stable_fraction"] <= 1
+    pm = mc["phase_margin_deg"]
+    assert pm["worst"] <= pm["p5"] <= pm["p50"] <= pm["p95"]
+    e = mc["tracking"]["max_abs_error_m"]
+    assert e["worst"] >= e["p95"] >= e["p50"]
+
+
+def test_discrete_plant_matches_python_control_zoh():
+    plant = parse_artefact(FTS_PLANT, "plant")
+    num, den = np.array(plant.model.num), np.array(plant.model.den)
+    dp = discretize_plant([(num, den)], 50e3)
+    n = 1500
+    u = np.sin(np.arange(n) / 7.0)
+    x, ys = np.zeros((1, 3)), []
+    for k in range(n):
+        ys.append(dp.output(x, np.zeros(1))[0])
+        x = dp.advance(x, u[k:k + 1])
+    ref = control.forced_response(control.sample_system(control.tf(num, den), 2e-5, "zoh"),
+                                  np.arange(n) * 2e-5, u).outputs
+    np.testing.assert_allclose(ys, ref, atol=1e-7 * np.max(np.abs(ref)))
+
+
+def test_bouc_wen_calibration_and_rate_independence():
+    bw = calibrate_bouc_wen(0.12, 4.5)
+    assert hysteresis_strength(bw, 4.5) == pytest.approx(0.12, abs=0.003)
+    # rate independence: the same input path sampled 4x finer gives the same loop
+    t1, t2 = np.linspace(0, 2, 801), np.linspace(0, 2, 3201)
+    h1 = bw.run(4.5 * np.sin(2 * np.pi * t1))
+    h2 = bw.run(4.5 * np.sin(2 * np.pi * t2))
+    assert h2[::4] == pytest.approx(h1, abs=0.02 * 4.5)
+    assert BoucWen(0.0, 1.0, 1.0).run(np.linspace(0, 1, 10)).max() == 0.0
+
+
+def test_iff_verification_and_table3_mass_variation():
+    """IFF example (zeta_d = 0.707, structured PI at PM 60 deg) verified, and the payload-mass
+    variation of Table 3 (0.54-1.84 x nominal) as a Monte-Carlo study."""
+    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
+                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
+                                         "actuator_stiffness_n_per_m": 100e6,
+                                         "damping_n_s_per_m": 10.0}}, "plant")
+    ctrl = tune_iff(plant, damping=0.707).controller
+    res = verify(plant, ctrl, options=VerifyOptions(scenarios=("triangle",), frequency_hz=200,
+                                                    amplitude=1e-6, monte_carlo=12,
+                                                    hysteresis=0.0))
+    m = res.report.metrics
+    assert res.report.passed
+    assert m["phase_margin_deg"] == pytest.approx(60, abs=0.01)
+    assert m["damping"] == pytest.approx(0.708, abs=0.002)
+    assert m["bandwidth_hz"] == pytest.approx(ctrl.predicted.bandwidth_hz, rel=1e-3)
+    # Fig. 14 setting (200 Hz triangle): the sampled loop tracks like the continuous one
+    # (0.099 um with python-control's forced_response on the same loop)
+    assert m["tracking"]["iff+pi"]["triangle"]["max_abs_error_m"] == pytest.approx(0.099e-6,
+                                                                                 rel=0.3)
+    mc = m["monte_carlo"]
+    assert mc["stable_fraction"] == 1.0  # IFF's robustness to the payload (Sec. 6.3)
+    assert mc["damping"]["worst"] > 0.3
+
+
+def test_iff_beta_tolerance_to_actuator_gain():
+    """OIFF's beta multiplies the command while F_s sees the actual expansion: the damping
+    loop needs g G_f + beta > 0, i.e. the actuator gain above -beta/G_f(0) = 0.93 for
+    zeta_d = 0.707 (closed form: 6.98e7 / (K_a k_f / k) = 6.98e7 / 7.5e7). 12 % hysteresis
+    breaks that and verify says so."""
+    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
+                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
+                                         "actuator_stiffness_n_per_m": 100e6,
+                                         "damping_n_s_per_m": 10.0}}, "plant")
+    ctrl = tune_iff(plant, damping=0.707).controller
+    rep = verify(plant, ctrl, options=VerifyOptions(scenarios=("triangle",), frequency_hz=200,
+                                                    amplitude=1e-6)).report
+    assert rep.metrics["iff_min_actuator_gain"] == pytest.approx(6.982e7 / 7.5e7, rel=1e-3)
+    assert any("incremental gain" in w for w in rep.warnings)
