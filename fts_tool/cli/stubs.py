@@ -10,7 +10,6 @@ from .common import fail
 
 _PLANNED = {
     "optimize": "flexure-mechanism model and dimension optimisation",
-    "identify": "frequency-response model identification from sweep data",
 }
 
 

@@ -1,0 +1,1 @@
+"""Frequency-response identification: FRF estimation, model structures, fitting."""

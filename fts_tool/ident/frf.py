@@ -1,0 +1,189 @@
+"""FRF estimation from sampled input/output data.
+
+- Arbitrary excitation (chirps, noise): H1 = S_uy / S_uu from Welch-averaged (Hann) cross and
+  auto spectra, with the magnitude-squared coherence gamma^2 = |S_uy|^2 / (S_uu S_yy); the
+  variance of H1 is approximately (1 - gamma^2) / (2 n_avg gamma^2) |H|^2 (Bendat & Piersol).
+- Periodic excitation (multisines, repeated chirps): the record is cut into whole periods, the
+  first ``skip_periods`` (transient) dropped, and the DFT of each period taken. At the excited
+  lines H = mean(Y)/mean(U) exactly (no leakage), and the noise variance per line is estimated
+  from the spread of Y_p - H U_p between periods (Pintelon & Schoukens).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+
+__all__ = ["FrfEstimate", "estimate_frf", "detect_period", "mimo_periodic_frf"]
+
+
+@dataclass
+class FrfEstimate:
+    freq_hz: NDArray[np.float64]
+    h: NDArray[np.complex128]  # (n,) or (n, outputs)
+    coherence: NDArray[np.float64] | None
+    variance: NDArray[np.float64] | None  # variance of h per line (same shape as h)
+    method: str
+    n_averages: int
+    period_samples: int | None = None
+
+
+def detect_period(u: NDArray[np.float64], *, min_periods: int = 2,
+                  tolerance: float = 0.05) -> int | None:
+    """Smallest lag P (N/P >= ``min_periods``) with u[k + P] = u[k] to within ``tolerance``
+    of the RMS (a measured excitation carries noise; a chirp is far from periodic at any
+    shorter lag)."""
+    n = u.size
+    x = u - u.mean()
+    scale = np.sqrt(np.mean(x**2))
+    if scale == 0:
+        return None
+    f = np.fft.rfft(x, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[:n] / np.arange(n, 0, -1)
+    ac /= ac[0]
+    candidates = np.flatnonzero(ac[1: n // min_periods + 1] > 1 - tolerance**2) + 1
+    for p in candidates:
+        k = n - p
+        if k > 0 and np.sqrt(np.mean((x[p:] - x[:k]) ** 2)) <= tolerance * scale:
+            return int(p)
+    return None
+
+
+def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
+                 fmin: float | None = None, fmax: float | None = None,
+                 period_samples: int | None = None, skip_periods: int = 0,
+                 periodic: bool | None = None, nperseg: int | None = None) -> FrfEstimate:
+    """FRF of y (one or more output columns) to u.
+
+    Parameters
+    ----------
+    u : (n,) ndarray
+    y : (n,) or (n, m) ndarray
+    fs : float, Hz
+    fmin, fmax : float, Hz, optional
+        Band kept in the estimate.
+    period_samples : int, optional
+        Period of a periodic excitation; detected when ``periodic`` is None or True.
+    skip_periods : int
+        Leading (transient) periods dropped.
+    """
+    y2 = y[:, None] if y.ndim == 1 else y
+    n = u.size
+    fmin = fmin if fmin is not None else 0.0
+    fmax = fmax if fmax is not None else fs / 2
+    if fmin >= fs / 2:
+        raise InputError(f"the band starts at {fmin:g} Hz, above the Nyquist frequency "
+                         f"{fs / 2:g} Hz of the data", where="--fmin")
+    if not 0 <= fmin < fmax:
+        raise InputError(f"expected 0 <= fmin < fmax, found {fmin} and {fmax} Hz",
+                         where="--fmin/--fmax")
+    p = period_samples
+    if p is None and periodic is not False:
+        p = detect_period(u)
+    if periodic and p is None:
+        raise InputError("the input is not periodic; give --period-samples", where="data")
+    if p is not None:
+        est = _periodic(u, y2, fs, p, skip_periods)
+    else:
+        duration = n / fs
+        lowest = max(fmin, 1.0 / duration)
+        if duration * max(fmin, lowest) < 2 and fmin > 0:
+            raise InputError(f"the record ({duration:.3g} s) is shorter than 2 periods of "
+                             f"the lowest frequency {fmin:g} Hz", where="data")
+        est = _welch(u, y2, fs, fmin, nperseg)
+    keep = (est.freq_hz >= fmin) & (est.freq_hz <= fmax) & (est.freq_hz > 0)
+    if not np.any(keep):
+        raise InputError(f"no frequency line of the data lies in the band {fmin:g}-{fmax:g} "
+                         "Hz", where="--fmin/--fmax")
+    squeeze = y.ndim == 1
+
+    def cut(a: NDArray | None) -> NDArray | None:
+        if a is None:
+            return None
+        a = a[keep]
+        return a[:, 0] if squeeze and a.ndim == 2 else a
+
+    return FrfEstimate(est.freq_hz[keep], cut(est.h), cut(est.coherence), cut(est.variance),
+                       est.method, est.n_averages, est.period_samples)
+
+
+def _welch(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: float,
+           nperseg: int | None) -> FrfEstimate:
+    from scipy.signal import csd, welch
+
+    n = u.size
+    if nperseg is None:
+        # resolution: at least 4 lines per fmin (when given) and 8 averages when possible
+        want = int(2 ** np.ceil(np.log2(max(fs / max(fmin / 4, fs / n), 64))))
+        nperseg = int(min(n, want, max(n // 4, 256)))
+    f, puu = welch(u, fs, nperseg=nperseg)
+    h = np.empty((f.size, y.shape[1]), complex)
+    coh = np.empty((f.size, y.shape[1]))
+    for j in range(y.shape[1]):
+        _, pyy = welch(y[:, j], fs, nperseg=nperseg)
+        _, puy = csd(u, y[:, j], fs, nperseg=nperseg)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            h[:, j] = puy / puu
+            coh[:, j] = np.clip(np.abs(puy) ** 2 / (puu * pyy), 0, 1)
+    n_avg = max(1, 2 * n // nperseg - 1)  # Hann, 50 % overlap
+    with np.errstate(divide="ignore", invalid="ignore"):
+        var = (1 - coh) / (2 * n_avg * np.maximum(coh, 1e-12)) * np.abs(h) ** 2
+    ok = puu > 1e-12 * np.max(puu)
+    return FrfEstimate(f[ok], h[ok], coh[ok], var[ok], "h1-welch", n_avg)
+
+
+def _periodic(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, p: int, skip: int
+              ) -> FrfEstimate:
+    n_per = u.size // p - skip
+    if n_per < 1:
+        raise InputError(f"the record holds {u.size // p} period(s) of {p} samples; "
+                         f"cannot skip {skip}", where="--skip-periods")
+    start = skip * p
+    U = np.fft.rfft(u[start:start + n_per * p].reshape(n_per, p), axis=1)
+    Y = np.fft.rfft(y[start:start + n_per * p].T.reshape(y.shape[1], n_per, p), axis=2)
+    f = np.fft.rfftfreq(p, 1 / fs)
+    um = U.mean(axis=0)
+    # excited lines: well above the noise floor of a measured input (a multisine's lines are
+    # within a few dB of each other; unexcited lines carry only noise)
+    excited = np.abs(um) > 0.05 * np.max(np.abs(um))
+    excited[0] = False
+    ym = Y[:, :, excited].mean(axis=1)  # (outputs, excited lines)
+    um_e = um[excited]
+    h = (ym / um_e).T
+    var = None
+    if n_per >= 2:
+        resid = Y[:, :, excited] - h.T[:, None, :] * U[None, :, excited]
+        var = (np.sum(np.abs(resid) ** 2, axis=1) / (n_per - 1) / n_per).T / np.abs(
+            um_e[:, None]) ** 2
+    coh = None
+    return FrfEstimate(f[excited], h, coh, var, "periodic", n_per, p)
+
+
+def mimo_periodic_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
+                      period: int = -1) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """MIMO FRF G(f) = Y(f) U(f)^-1 from a group of orthogonal multisine experiments.
+
+    Parameters
+    ----------
+    u, y : (N, n_channels, n_experiments, n_periods) ndarray
+        The layout of the CubeSpec FSM benchmark; n_experiments = n_channels.
+    period : int
+        Period index used (default the last, i.e. steady state).
+
+    Returns
+    -------
+    freq_hz : (k,) ndarray, excited lines
+    G : (k, n_out, n_in) ndarray
+    """
+    U = np.fft.rfft(u[:, :, :, period], axis=0)  # (lines, inputs, experiments)
+    Y = np.fft.rfft(y[:, :, :, period], axis=0)
+    f = np.fft.rfftfreq(u.shape[0], 1 / fs)
+    power = np.sum(np.abs(U) ** 2, axis=(1, 2))
+    excited = power > 1e-8 * power.max()
+    excited[0] = False
+    G = np.einsum("koe,kei->koi", Y[excited], np.linalg.inv(U[excited]))
+    return f[excited], G

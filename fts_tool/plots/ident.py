@@ -1,0 +1,46 @@
+"""Measured vs model Bode figure with coherence (FTS paper Fig. 6 layout)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .bode import save_figure
+
+
+def save_ident_bode(plant: Any, path: Any) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..systems import freq_response, frequency_grid
+
+    frf = plant.frf
+    f = np.asarray(frf.freq_hz)
+    h = np.asarray(frf.re) + 1j * np.asarray(frf.im)
+    m = plant.model
+    grid = frequency_grid(f[0], f[-1], 2000, [m.den]) / (2 * np.pi)  # refined at resonances
+    hm = freq_response(m.num, m.den, 2 * np.pi * grid, m.delay_s)
+    rows = 3 if frf.coherence is not None else 2
+    fig, axes = plt.subplots(rows, 1, sharex=True, figsize=(7, 2.4 * rows + 0.6))
+    axes[0].semilogx(f, 20 * np.log10(np.abs(h)), ".", ms=2, color="0.4", label="measured")
+    axes[0].semilogx(grid, 20 * np.log10(np.abs(hm)), color="C0", lw=1.2, label="model")
+    axes[0].set_ylabel(f"|P| (dB re 1 {plant.units.output}/{plant.units.input})")
+    axes[0].legend(fontsize=8)
+    axes[1].semilogx(f, np.degrees(np.unwrap(np.angle(h))), ".", ms=2, color="0.4")
+    axes[1].semilogx(grid, np.degrees(np.unwrap(np.angle(hm))), color="C0", lw=1.2)
+    axes[1].set_ylabel("phase (deg)")
+    if rows == 3:
+        axes[2].semilogx(f, frf.coherence, color="C2", lw=0.8)
+        axes[2].set_ylim(0, 1.05)
+        axes[2].set_ylabel("coherence")
+    axes[-1].set_xlabel("frequency (Hz)")
+    fit = plant.fit
+    axes[0].set_title(f"{m.structure} fit: NRMSE {100 * fit.nrmse:.2f} % over "
+                      f"{fit.fmin_hz:.3g}-{fit.fmax_hz:.4g} Hz", fontsize=10)
+    for ax in axes:
+        ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)
