@@ -44,6 +44,7 @@ __all__ = [
     "Controller",
     "Check",
     "Report",
+    "Mechanism",
     "SCHEMAS",
 ]
 
@@ -417,8 +418,75 @@ class Report(_Frozen):
                               populate_by_name=True)
 
 
+class MechanismDesign(_Frozen):
+    """The six dimensions of Table I (metres; alpha = l_g/l_p dimensionless)."""
+
+    R: float = Field(gt=0)
+    l_s: float = Field(gt=0)
+    l_p: float = Field(gt=0)
+    t_c: float = Field(gt=0)
+    t_s: float = Field(gt=0)
+    alpha: float = Field(gt=0, lt=1)
+
+
+class MechanismPerformance(_Frozen):
+    k_in_n_per_m: float
+    k_out_n_per_m: float
+    f1_hz: float
+    f2_hz: float
+    amplification: float
+    stroke_m: float
+    parasitic_ratio: float
+    max_stress_pa: float
+    max_stress_element: str
+    fatigue_safety_factor: float
+
+
+class Objective(_Frozen):
+    value: float
+    terms: dict[str, float]
+    targets: dict[str, float]
+    weights: dict[str, float]
+
+
+class OptimizerRecord(_Frozen):
+    method: str = "scipy.optimize.differential_evolution"
+    seed: int
+    evaluations: int
+    generations: int
+    message: str
+    wall_s: float
+    history: list[float] = Field(description="best objective per generation (Fig. 1c)")
+    bounds: dict[str, list[float]]
+
+
+class TemplateRecord(_Frozen):
+    name: str
+    fixed: dict[str, float]
+
+
+class Mechanism(_Frozen):
+    """``fts.mechanism/1``: a flexure design, its performance, and the plant it predicts."""
+
+    schema_: Literal["fts.mechanism/1"] = Field("fts.mechanism/1", alias="schema")
+    design: MechanismDesign
+    performance: MechanismPerformance
+    objective: Objective
+    optimizer: OptimizerRecord | None = None
+    template: TemplateRecord
+    actuator: dict[str, float] = Field(default_factory=dict)
+    tolerance: dict[str, Any] | None = None
+    pareto: list[dict[str, Any]] | None = None
+    predicted_plant: Plant
+    provenance: Provenance | None = None
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False,
+                              populate_by_name=True)
+
+
 # kind -> {version: model}
 SCHEMAS: dict[str, dict[int, type[BaseModel]]] = {
+    "mechanism": {1: Mechanism},
     "plant": {1: Plant},
     "controller": {1: Controller},
     "report": {1: Report},

@@ -33,8 +33,8 @@ def _root(
 
 
 from . import identify as _identify  # noqa: E402,F401  (registers commands)
+from . import optimize as _optimize  # noqa: E402,F401
 from . import schema as _schema  # noqa: E402,F401
-from . import stubs as _stubs  # noqa: E402,F401
 from . import tune as _tune  # noqa: E402,F401
 from . import verify as _verify  # noqa: E402,F401
 

@@ -17,7 +17,8 @@ STRATEGIES = ("pid", "iff")
 @app.command("tune")
 @boundary
 def tune_cmd(
-    plant_path: Path = typer.Argument(..., metavar="PLANT", help="plant.json (fts.plant/1)."),
+    plant_path: Path = typer.Argument(..., metavar="PLANT", help="plant.json (fts.plant/1), or "
+                                      "mechanism.json for its predicted plant."),
     output: Path = OutputOpt,
     strategy: str = typer.Option("pid", "--strategy", help="pid (FTS paper) or iff (IFF paper)."),
     gain_margin: float = typer.Option(1.5, "--gain-margin", help="Minimum gain margin "
@@ -63,7 +64,15 @@ def tune_cmd(
         raise InputError(f"unknown strategy {strategy!r}; expected one of: "
                          f"{', '.join(STRATEGIES)}", where="--strategy")
     output = output or Path("controller.json")
-    plant = load_artefact(plant_path, "plant")
+    loaded = load_artefact(plant_path)
+    kind = getattr(loaded, "schema_", "")
+    if kind == "fts.mechanism/1":
+        plant = loaded.predicted_plant  # type: ignore[attr-defined]  # design before hardware
+    elif kind == "fts.plant/1":
+        plant = loaded
+    else:
+        raise InputError(f"expected a plant or mechanism artefact, found {kind!r}",
+                         where=str(plant_path))
     if strategy == "pid":
         from ..tuning.pid import tune_pid
 

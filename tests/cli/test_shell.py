@@ -37,12 +37,11 @@ def test_schema_unknown_kind():
     assert r.stderr.count("\n") == 1 and "plant, controller, report" in r.stderr
 
 
-@pytest.mark.parametrize("name", ["optimize"])
-def test_unimplemented_subcommands_say_so(name, tmp_path: Path):
-    r = run_fts(name, "anything", "--seed", "1", cwd=tmp_path)
-    assert r.code == 2 and r.stdout == ""
-    assert "not implemented yet" in r.stderr and r.stderr.count("\n") == 1
-    assert list(tmp_path.iterdir()) == []
+@pytest.mark.parametrize("name", ["optimize", "identify", "tune", "verify", "excite",
+                                  "simulate"])
+def test_subcommand_help(name):
+    r = run_fts(name, "--help")
+    assert r.code == 0 and "Usage" in r.stdout and r.stderr == ""
 
 
 @pytest.mark.parametrize("edit, needle", [

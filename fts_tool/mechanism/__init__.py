@@ -1,0 +1,1 @@
+"""Flexure-mechanism matrix model (planar, 3 DOF per node) and dimension optimisation."""

@@ -1,0 +1,73 @@
+"""Safe arithmetic expressions of named parameters (node coordinates, element sizes).
+
+Only numbers, parameter names, + - * / **, unary minus and sqrt/sin/cos/tan/abs/pi are
+allowed; evaluation with numpy arrays broadcasts, which is what batched evaluation uses.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["compile_expr", "Expr"]
+
+_FUNCS = {"sqrt": np.sqrt, "sin": np.sin, "cos": np.cos, "tan": np.tan, "abs": np.abs}
+_CONSTS = {"pi": np.pi}
+
+
+class Expr:
+    """A compiled expression; ``names`` are the parameters it uses."""
+
+    def __init__(self, text: str | float, where: str):
+        self.text = str(text)
+        self.where = where
+        try:
+            tree = ast.parse(self.text, mode="eval")
+        except SyntaxError as err:
+            raise InputError(f"invalid expression {self.text!r} ({err.msg})", where=where) \
+                from None
+        self.names: set[str] = set()
+        self._check(tree.body)
+        self._code = compile(tree, "<expr>", "eval")
+
+    def _check(self, node: ast.AST) -> None:
+        if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+            return
+        if isinstance(node, ast.Name):
+            if node.id not in _FUNCS:
+                if node.id not in _CONSTS:
+                    self.names.add(node.id)
+            return
+        if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add | ast.Sub | ast.Mult |
+                                                      ast.Div | ast.Pow):
+            self._check(node.left)
+            self._check(node.right)
+            return
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+            self._check(node.operand)
+            return
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and \
+                node.func.id in _FUNCS and not node.keywords:
+            for a in node.args:
+                self._check(a)
+            return
+        raise InputError(f"unsupported syntax in expression {self.text!r}; allowed: numbers, "
+                         "parameter names, + - * / **, sqrt, sin, cos, tan, abs, pi",
+                         where=self.where)
+
+    def __call__(self, params: Mapping[str, Any]) -> Any:
+        missing = self.names - set(params)
+        if missing:
+            raise InputError(f"expression {self.text!r} uses unknown parameter(s) "
+                             f"{sorted(missing)}; known: {', '.join(sorted(params))}",
+                             where=self.where)
+        return eval(self._code, {"__builtins__": {}}, {**_FUNCS, **_CONSTS, **params})  # noqa: S307
+
+
+def compile_expr(text: str | float, where: str) -> Expr:
+    return Expr(text, where)

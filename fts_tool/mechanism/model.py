@@ -1,0 +1,298 @@
+"""A mechanism as data: nodes (coordinates as parameter expressions), elements, grounds,
+input and output; batched assembly, statics and modal analysis.
+
+Assembly follows the compliance-derived matrix method: each element's local 6x6 stiffness
+(``elements.stiffness_from_compliance``) and consistent mass are rotated by
+Lambda^T K Lambda and scattered into the global (B, 3N, 3N) matrices; grounded nodes' DOFs
+are removed; statics solve K_ff u = F and modes solve the generalised symmetric problem
+K_ff phi = w^2 M_ff phi (via Cholesky of M_ff).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from . import elements as el
+from .expr import Expr, compile_expr
+
+__all__ = ["Element", "Mechanism", "Assembled", "load_mechanism", "RIGID_FACTOR"]
+
+RIGID_FACTOR = 1e3  # penalty: rigid links are beams E x 1e3 stiffer (conditioning stays fine)
+ELEMENT_TYPES = {"hinge": ("radius", "thickness"), "beam": ("thickness",),
+                 "rigid": ("height",)}
+DOF_NAMES = ("x", "y", "theta")
+
+
+@dataclass
+class Element:
+    kind: str
+    i: int
+    j: int
+    sizes: dict[str, Expr]
+    name: str = ""
+
+
+@dataclass
+class Mechanism:
+    """Topology + parametrised geometry of a planar flexure mechanism."""
+
+    name: str
+    parameters: dict[str, float]
+    nodes: dict[int, tuple[Expr, Expr]]
+    elements: list[Element]
+    ground: list[int]
+    input_node: int
+    input_moment_arm: Expr
+    output_node: int
+    point_masses: dict[int, Expr] = field(default_factory=dict)
+    material: dict[str, float] = field(default_factory=dict)
+    timoshenko: bool = True
+
+    def __post_init__(self) -> None:
+        ids = set(self.nodes)
+        for e in self.elements:
+            for n in (e.i, e.j):
+                if n not in ids:
+                    raise InputError(f"element {e.name or (e.i, e.j)} references node {n}, "
+                                     f"which is not defined", where=f"{self.name}: elements")
+        for n in [*self.ground, self.input_node, self.output_node, *self.point_masses]:
+            if n not in ids:
+                raise InputError(f"node {n} is referenced but not defined",
+                                 where=f"{self.name}: nodes")
+        self.order = sorted(ids)
+        self.index = {n: k for k, n in enumerate(self.order)}
+        # topology is fixed: group elements by kind and precompute their global DOF indices
+        n_dof = 3 * len(self.order)
+        self._groups = []
+        for kind in ELEMENT_TYPES:
+            group = [e for e in self.elements if e.kind == kind]
+            if group:
+                idx = np.array([np.r_[3 * self.index[e.i]:3 * self.index[e.i] + 3,
+                                      3 * self.index[e.j]:3 * self.index[e.j] + 3]
+                                for e in group])
+                flat = (idx[:, :, None] * n_dof + idx[:, None, :]).reshape(len(group), 36)
+                self._groups.append((kind, group, idx, flat))
+
+    def dof(self, node: int, k: int) -> int:
+        return 3 * self.index[node] + k
+
+    def free_dofs(self) -> NDArray[np.int64]:
+        fixed = {self.dof(n, k) for n in self.ground for k in range(3)}
+        return np.array([d for d in range(3 * len(self.order)) if d not in fixed])
+
+    def resolve(self, values: dict[str, Any]) -> dict[str, Any]:
+        """Parameters with defaults filled in; unknown names are an error listing the valid."""
+        unknown = set(values) - set(self.parameters)
+        if unknown:
+            raise InputError(f"unknown parameter(s) {sorted(unknown)}; valid: "
+                             f"{', '.join(sorted(self.parameters))}", where=self.name)
+        return {**self.parameters, **values}
+
+    def assemble(self, values: dict[str, Any]) -> Assembled:
+        """Global K and M for a batch (parameters may be arrays of shape (B,)).
+
+        Elements of one kind are evaluated together, (B, n_e) at a time, so one design costs
+        a fixed number of numpy calls whatever the element count.
+        """
+        p = self.resolve(values)
+        batch = int(max(np.size(v) for v in p.values()))
+        E, nu, rho = self.material["E"], self.material["nu"], self.material["rho"]
+
+        memo: dict[str, NDArray[np.float64]] = {}
+
+        def ev(expr: Expr) -> NDArray[np.float64]:
+            v = memo.get(expr.text)
+            if v is None:
+                a = np.asarray(expr(p), float)
+                v = a if a.shape == (batch,) else np.full(batch, a) if a.ndim == 0 else \
+                    np.broadcast_to(a, (batch,))
+                memo[expr.text] = v
+            return v
+
+        xy = {n: (ev(x), ev(y)) for n, (x, y) in self.nodes.items()}
+        n_dof = 3 * len(self.order)
+        K = np.zeros((batch, n_dof * n_dof))
+        M = np.zeros((batch, n_dof * n_dof))
+        b = ev(compile_expr("b", self.name))
+        info = []
+        for kind, group, idx, flat in self._groups:
+            dx = np.stack([xy[e.j][0] - xy[e.i][0] for e in group], axis=1)  # (B, n_e)
+            dy = np.stack([xy[e.j][1] - xy[e.i][1] for e in group], axis=1)
+            L = np.hypot(dx, dy)
+            sz = {k: np.stack([ev(e.sizes[k]) for e in group], axis=1)
+                  for k in ELEMENT_TYPES[kind]}
+            for k, v in sz.items():
+                if np.any(v <= 0):
+                    j = int(np.argmin(np.min(v, axis=0)))
+                    raise InputError(f"element {group[j].name}: {k} must be positive, found "
+                                     f"{float(np.min(v)):.4g}", where=self.name)
+            if np.any(L <= 0):
+                raise InputError(f"a {kind} element has zero length", where=self.name)
+            bb = b[:, None]
+            if kind == "hinge":
+                R, t = sz["radius"], sz["thickness"]
+                if np.any(np.abs(L - 2 * R) > 1e-9 + 1e-6 * L):
+                    raise InputError("hinge nodes must be 2R apart", where=self.name)
+                if np.any(t >= 2 * R * 10):
+                    raise InputError("hinge thickness is not small against its radius",
+                                     where=self.name)
+                corr = _hinge_fe_factors(R, t) if float(np.max(p.get(
+                    "hinge_correction", 0.0))) else None
+                C = el.hinge_compliance(R, t, bb, E, nu, shear=self.timoshenko,
+                                        correction=corr)
+                Me = el.hinge_mass(R, t, bb, rho)
+            elif kind == "beam":
+                C = el.beam_compliance(L, sz["thickness"], bb, E, nu, shear=self.timoshenko)
+                Me = el.beam_mass(L, sz["thickness"], bb, rho)
+            else:
+                C = el.beam_compliance(L, sz["height"], bb, E * RIGID_FACTOR, nu)
+                Me = el.beam_mass(L, sz["height"], bb, rho)
+            Ke = el.stiffness_from_compliance(C, L)
+            lam = el.rotation(np.arctan2(dy, dx))
+            lamT = np.swapaxes(lam, -1, -2)
+            Kg, Mg = lamT @ Ke @ lam, lamT @ Me @ lam
+            Kg2, Mg2 = Kg.reshape(batch, len(group), 36), Mg.reshape(batch, len(group), 36)
+            for k in range(len(group)):  # no index repeats within one element
+                K[:, flat[k]] += Kg2[:, k]
+                M[:, flat[k]] += Mg2[:, k]
+            info.append((kind, group, Ke, lam, idx, sz))
+        K = K.reshape(batch, n_dof, n_dof)
+        M = M.reshape(batch, n_dof, n_dof)
+        for n, m in self.point_masses.items():
+            mv = ev(m)
+            d = self.dof(n, 0)
+            M[:, d, d] += mv
+            M[:, d + 1, d + 1] += mv
+        return Assembled(self, p, K, M, info, xy)
+
+
+def _hinge_fe_factors(R: NDArray, t: NDArray) -> NDArray:
+    """FE-calibrated hinge compliance factors (c_xx, c_yy, c_tt) from plane-stress 2D FE of
+    the notch (shared/notes/mechanism-model.md, Sec. 1.2): K_FE/K_EB = 0.9973 - 0.3693 (t/R)
+    + 0.1490 (t/R)^2 for the rotation; the axial and shear factors at t/R = 0.3077 (1.264,
+    1.116) are used as constants."""
+    r = np.asarray(t) / np.asarray(R)
+    k_rot = 1.0 / (0.9973 - 0.3693 * r + 0.1490 * r**2)
+    return np.stack([np.full_like(r, 1.264), np.full_like(r, 1.116), k_rot], axis=-1)
+
+
+@dataclass
+class Assembled:
+    mech: Mechanism
+    params: dict[str, Any]
+    K: NDArray[np.float64]
+    M: NDArray[np.float64]
+    info: list[Any]
+    xy: dict[int, tuple[NDArray, NDArray]]
+
+    def reduced(self) -> tuple[NDArray, NDArray, NDArray]:
+        if not hasattr(self, "_reduced"):
+            f = self.mech.free_dofs()
+            self._reduced = (f, self.K[:, f[:, None], f[None, :]], self.M[:, f[:, None],
+                                                                          f[None, :]])
+        return self._reduced
+
+    def solve(self, *loads: dict[tuple[int, int], NDArray | float]) -> list[NDArray]:
+        """Static displacements (B, 3N) for each load case {(node, dof): value}."""
+        f, Kff, _ = self.reduced()
+        batch = self.K.shape[0]
+        F = np.zeros((batch, self.K.shape[1], len(loads)))
+        for c, case in enumerate(loads):
+            for (n, k), v in case.items():
+                F[:, self.mech.dof(n, k), c] += v
+        try:
+            uf = np.linalg.solve(Kff, F[:, f, :])
+        except np.linalg.LinAlgError:
+            raise self._singular(Kff, f) from None
+        # a mechanism mode shows as a huge displacement against the stiffest element's scale
+        ref = np.max(np.abs(np.diagonal(Kff, axis1=1, axis2=2)), axis=1)
+        if not np.all(np.isfinite(uf)) or np.any(np.max(np.abs(uf), axis=(1, 2)) * ref > 1e12):
+            raise self._singular(Kff, f)
+        out = []
+        for c in range(len(loads)):
+            u = np.zeros((batch, self.K.shape[1]))
+            u[:, f] = uf[..., c]
+            out.append(u)
+        return out
+
+    def _singular(self, Kff: NDArray, f: NDArray) -> InputError:
+        w, v = np.linalg.eigh(Kff[0])
+        d = int(f[int(np.argmax(np.abs(v[:, 0])))])
+        node = self.mech.order[d // 3]
+        return InputError(f"singular stiffness: the mechanism has a free motion (mechanism "
+                          f"mode) at node {node} DOF {DOF_NAMES[d % 3]}",
+                          where=self.mech.name, hint="ground or connect that node")
+
+    def modes(self, n: int = 2, *, shapes: bool = False
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """First ``n`` natural frequencies (B, n) in Hz and, on request, mode shapes
+        (B, 3N, n)."""
+        f, Kff, Mff = self.reduced()
+        Lc = np.linalg.cholesky(Mff)
+        Li = np.linalg.inv(Lc)
+        A = Li @ Kff @ np.swapaxes(Li, -1, -2)
+        A = 0.5 * (A + np.swapaxes(A, -1, -2))
+        if not shapes:
+            lam = np.linalg.eigvalsh(A)
+            return np.sqrt(np.maximum(lam[..., :n], 0)) / (2 * np.pi), None
+        lam, vec = np.linalg.eigh(A)
+        phi = np.swapaxes(Li, -1, -2) @ vec[..., :n]
+        out = np.zeros((self.K.shape[0], self.K.shape[1], n))
+        out[:, f, :] = phi
+        return np.sqrt(np.maximum(lam[..., :n], 0)) / (2 * np.pi), out
+
+
+def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
+    """Read a mechanism definition (TOML)."""
+    import tomllib
+
+    where = str(path)
+    try:
+        with open(path, "rb") as fh:
+            d = tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError("file not found", where=where) from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"invalid TOML ({err})", where=where) from None
+    try:
+        params = {k: float(v) for k, v in d["parameters"].items()}
+        nodes = {int(k): (compile_expr(v[0], f"{where}: nodes.{k}"),
+                          compile_expr(v[1], f"{where}: nodes.{k}"))
+                 for k, v in d["nodes"].items()}
+        elems = []
+        for k, e in enumerate(d["elements"]):
+            kind = e["type"]
+            if kind not in ELEMENT_TYPES:
+                raise InputError(f"unknown element type {kind!r}; expected one of: "
+                                 f"{', '.join(ELEMENT_TYPES)}", where=f"{where}: elements[{k}]")
+            sizes = {s: compile_expr(e[s], f"{where}: elements[{k}].{s}")
+                     for s in ELEMENT_TYPES[kind]}
+            elems.append(Element(kind, int(e["nodes"][0]), int(e["nodes"][1]), sizes,
+                                 e.get("name", f"{kind} {e['nodes'][0]}-{e['nodes'][1]}")))
+        masses = {int(k): compile_expr(v, f"{where}: masses.{k}")
+                  for k, v in d.get("masses", {}).items()}
+        mech = Mechanism(
+            name=d.get("name", Path(path).stem), parameters=params, nodes=nodes,
+            elements=elems, ground=[int(n) for n in d["ground"]["nodes"]],
+            input_node=int(d["input"]["node"]),
+            input_moment_arm=compile_expr(d["input"].get("moment_arm", 0.0),
+                                          f"{where}: input.moment_arm"),
+            output_node=int(d["output"]["node"]), point_masses=masses,
+            material={k: float(v) for k, v in d["material"].items()},
+            timoshenko=bool(d.get("timoshenko", True)))
+    except KeyError as err:
+        raise InputError(f"missing key {err}", where=where) from None
+    for expr_owner in [*nodes.values()]:
+        for ex in expr_owner:
+            bad = ex.names - set(params)
+            if bad:
+                raise InputError(f"expression {ex.text!r} uses unknown parameter(s) "
+                                 f"{sorted(bad)}", where=ex.where)
+    return mech

@@ -1,0 +1,307 @@
+"""FTS dimension optimisation (FTS paper Eq. 3) by differential evolution, with the config,
+tolerance Monte-Carlo, Pareto set and the predicted plant."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from .model import Mechanism, load_mechanism
+from .performance import Actuator, Fatigue, evaluate
+
+__all__ = ["OptimizeConfig", "DESIGN_VARS", "load_config", "objective", "optimize_design",
+           "tolerance_study", "pareto_designs", "predicted_plant", "template_path"]
+
+DESIGN_VARS = ("R", "l_s", "l_p", "t_c", "t_s", "alpha")
+TEMPLATES = Path(__file__).with_name("templates")
+
+
+def template_path(name: str) -> Path:
+    p = TEMPLATES / f"{name}.toml"
+    if not p.exists():
+        known = ", ".join(sorted(q.stem for q in TEMPLATES.glob("*.toml")))
+        raise InputError(f"unknown template {name!r}; available: {known}", where="template")
+    return p
+
+
+@dataclass(frozen=True)
+class OptimizeConfig:
+    """Defaults = the FTS paper: Table I design, Eq. 3 targets and weights."""
+
+    design: dict[str, float] = field(default_factory=lambda: {
+        "R": 1.3e-3, "l_s": 4.6e-3, "l_p": 8e-3, "t_c": 0.4e-3, "t_s": 0.4e-3, "alpha": 0.37})
+    bounds: dict[str, tuple[float, float]] = field(default_factory=lambda: {
+        "R": (0.8e-3, 2.0e-3), "l_s": (3e-3, 8e-3), "l_p": (5e-3, 12e-3),
+        "t_c": (0.3e-3, 0.8e-3), "t_s": (0.3e-3, 0.8e-3), "alpha": (0.2, 0.6)})
+    targets: dict[str, float] = field(default_factory=lambda: {
+        "stroke_m": 30e-6, "k_out_n_per_m": 10e6, "f_hz": 3500.0})
+    weights: dict[str, float] = field(default_factory=lambda: {
+        "stroke": 2.8, "k_out": 1.0, "f": 2.0})
+    constraints: dict[str, float] = field(default_factory=lambda: {
+        "fatigue_safety_factor_min": 1.5, "min_feature_m": 0.2e-3})
+    material: dict[str, float] = field(default_factory=dict)
+    actuator: Actuator = field(default_factory=Actuator)
+    fatigue: Fatigue = field(default_factory=Fatigue)
+    template: str = "fts_zhu2019"
+    fixed: dict[str, float] = field(default_factory=dict)
+    source: str = "defaults (FTS paper)"
+
+    def mechanism(self) -> Mechanism:
+        mech = load_mechanism(template_path(self.template))
+        if self.material:
+            mech.material = {**mech.material, **self.material}
+        unknown = set(self.fixed) - set(mech.parameters)
+        if unknown:
+            raise InputError(f"unknown template parameter(s) {sorted(unknown)}; valid: "
+                             f"{', '.join(sorted(set(mech.parameters) - set(DESIGN_VARS)))}",
+                             where="[template]")
+        mech.parameters = {**mech.parameters, **self.fixed}
+        return mech
+
+
+_TABLES = {"design": DESIGN_VARS, "bounds": DESIGN_VARS,
+           "targets": ("stroke_m", "k_out_n_per_m", "f_hz"),
+           "weights": ("stroke", "k_out", "f"),
+           "constraints": ("fatigue_safety_factor_min", "min_feature_m"),
+           "material": ("E", "nu", "rho"),
+           "actuator": tuple(f.name for f in fields(Actuator)),
+           "fatigue": tuple(f.name for f in fields(Fatigue)), "template": None}
+
+
+def load_config(path: str | os.PathLike[str] | None) -> OptimizeConfig:
+    """Read an optimisation config (TOML); tables left out take the paper's values."""
+    cfg = OptimizeConfig()
+    if path is None:
+        return cfg
+    import tomllib
+
+    where = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError("file not found", where=where) from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"invalid TOML ({err})", where=where) from None
+    for table, content in data.items():
+        if table not in _TABLES:
+            raise InputError(f"unknown table [{table}]; valid: {', '.join(_TABLES)}",
+                             where=where)
+        if not isinstance(content, dict):
+            raise InputError(f"[{table}] must be a table", where=where)
+        valid = _TABLES[table]
+        if valid is not None:
+            bad = set(content) - set(valid)
+            if bad:
+                raise InputError(f"unknown key(s) {sorted(bad)} in [{table}]; valid: "
+                                 f"{', '.join(valid)}", where=where)
+    upd: dict[str, Any] = {"source": where}
+    for table in ("design", "targets", "weights", "constraints", "material"):
+        if table in data:
+            upd[table] = {**getattr(cfg, table), **{k: _num(v, f"{where}: {table}.{k}")
+                                                    for k, v in data[table].items()}}
+    if "bounds" in data:
+        b = dict(cfg.bounds)
+        for k, v in data["bounds"].items():
+            if not (isinstance(v, list) and len(v) == 2):
+                raise InputError(f"expected [lower, upper], found {v!r}",
+                                 where=f"{where}: bounds.{k}")
+            lo, hi = (_num(x, f"{where}: bounds.{k}") for x in v)
+            if lo >= hi:
+                raise InputError(f"expected lower < upper, found {lo} >= {hi}",
+                                 where=f"{where}: bounds.{k}")
+            b[k] = (lo, hi)
+        upd["bounds"] = b
+    if "actuator" in data:
+        upd["actuator"] = replace(cfg.actuator, **{k: _num(v, f"{where}: actuator.{k}")
+                                                   for k, v in data["actuator"].items()})
+    if "fatigue" in data:
+        upd["fatigue"] = replace(cfg.fatigue, **{k: _num(v, f"{where}: fatigue.{k}")
+                                                 for k, v in data["fatigue"].items()})
+    if "template" in data:
+        t = dict(data["template"])
+        name = t.pop("name", cfg.template)
+        upd["template"] = str(name)
+        upd["fixed"] = {k: _num(v, f"{where}: template.{k}") for k, v in t.items()}
+    cfg = replace(cfg, **upd)
+    check_design(cfg.design, cfg, where=f"{where}: design")
+    return cfg
+
+
+def _num(v: Any, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InputError(f"expected a finite number, found {v!r}", where=where)
+    return float(v)
+
+
+def check_design(design: dict[str, float], cfg: OptimizeConfig, *, where: str) -> None:
+    for k in DESIGN_VARS:
+        v = design[k]
+        if not v > 0:
+            raise InputError(f"{k} must be positive, found {v}", where=where)
+    for k in ("t_c", "t_s"):
+        if design[k] < cfg.constraints["min_feature_m"]:
+            raise InputError(f"{k} = {design[k] * 1e3:.3g} mm is thinner than the minimum "
+                             f"feature {cfg.constraints['min_feature_m'] * 1e3:.3g} mm",
+                             where=where)
+    if not design["alpha"] < 1:
+        raise InputError(f"alpha = l_g/l_p must be below 1, found {design['alpha']}",
+                         where=where)
+
+
+def objective(perf: dict[str, Any], cfg: OptimizeConfig) -> tuple[NDArray, dict[str, NDArray]]:
+    """Eq. 3 with each term normalised by its target:
+    O = w1 |s - s^|/s^ + w2 |k_out - k^|/k^ + w3 |f - f^|/f^."""
+    t, w = cfg.targets, cfg.weights
+    terms = {
+        "stroke": w["stroke"] * np.abs(perf["stroke_m"] - t["stroke_m"]) / t["stroke_m"],
+        "k_out": w["k_out"] * np.abs(perf["k_out_n_per_m"] - t["k_out_n_per_m"])
+        / t["k_out_n_per_m"],
+        "f": w["f"] * np.abs(perf["f1_hz"] - t["f_hz"]) / t["f_hz"],
+    }
+    return terms["stroke"] + terms["k_out"] + terms["f"], terms
+
+
+def _penalty(perf: dict[str, Any], x: dict[str, NDArray], cfg: OptimizeConfig) -> NDArray:
+    sf_min = cfg.constraints["fatigue_safety_factor_min"]
+    pen = 10.0 * np.maximum(0.0, sf_min - perf["fatigue_safety_factor"])
+    pen += 10.0 * np.maximum(0.0, x["t_c"] / x["R"] - 0.9)  # a notch, not a beam
+    return pen
+
+
+@dataclass
+class OptimizeResult:
+    design: dict[str, float]
+    performance: dict[str, Any]
+    objective: float
+    terms: dict[str, float]
+    history: list[float]
+    evaluations: int
+    generations: int
+    seed: int
+    message: str
+    wall_s: float
+
+
+def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
+                    popsize: int = 15, workers: int = 1, tol: float = 1e-3,
+                    progress: Callable[[int, float], None] | None = None) -> OptimizeResult:
+    """Minimise Eq. 3 over the six Table I variables by differential evolution.
+
+    With ``workers == 1`` the population is evaluated as one batch per generation
+    (``vectorized=True``); ``workers > 1`` uses scipy's process pool instead.
+    """
+    from scipy.optimize import differential_evolution
+
+    mech = cfg.mechanism()
+    lo = np.array([cfg.bounds[k][0] for k in DESIGN_VARS])
+    hi = np.array([cfg.bounds[k][1] for k in DESIGN_VARS])
+    for k, a, b in zip(DESIGN_VARS, lo, hi, strict=True):
+        if not a < b:
+            raise InputError(f"bounds for {k}: expected lower < upper, found {a} >= {b}",
+                             where="[bounds]")
+        if k in ("t_c", "t_s") and a < cfg.constraints["min_feature_m"]:
+            lo[DESIGN_VARS.index(k)] = cfg.constraints["min_feature_m"]
+    history: list[float] = []
+    count = [0]
+
+    def batch_cost(X: NDArray) -> NDArray:
+        X = np.atleast_2d(X)
+        if X.shape[0] != len(DESIGN_VARS):
+            X = X.T
+        vals = {k: X[i] for i, k in enumerate(DESIGN_VARS)}
+        perf = evaluate(mech, vals, cfg.actuator, cfg.fatigue)
+        o, _ = objective(perf, cfg)
+        count[0] += X.shape[1]
+        return o + _penalty(perf, vals, cfg)
+
+    def callback(intermediate_result: Any) -> None:
+        history.append(float(intermediate_result.fun))
+        if progress is not None:
+            progress(len(history), float(intermediate_result.fun))
+
+    t0 = time.perf_counter()
+    kw: dict[str, Any] = {"vectorized": True} if workers == 1 else {"workers": workers}
+    res = differential_evolution(
+        batch_cost if workers == 1 else (lambda x: float(batch_cost(x[:, None])[0])),
+        list(zip(lo, hi, strict=True)), seed=seed, maxiter=maxiter, popsize=popsize, tol=tol,
+        mutation=(0.5, 1.0), recombination=0.8, updating="deferred", polish=False,
+        callback=callback, init="sobol", **kw)
+    design = {k: float(v) for k, v in zip(DESIGN_VARS, res.x, strict=True)}
+    perf = evaluate(mech, design, cfg.actuator, cfg.fatigue)
+    o, terms = objective(perf, cfg)
+    return OptimizeResult(design, perf, float(o[0]), {k: float(v[0]) for k, v in terms.items()},
+                          history, count[0], int(res.nit), seed, str(res.message),
+                          time.perf_counter() - t0)
+
+
+def tolerance_study(cfg: OptimizeConfig, design: dict[str, float], tolerance_m: float, *,
+                    samples: int = 500, seed: int = 0) -> dict[str, Any]:
+    """Machining tolerances: every length uniformly within +/- tol (l_g = alpha l_p too);
+    spread of k_in, k_out, f1, A_r, stroke."""
+    mech = cfg.mechanism()
+    rng = np.random.default_rng(seed)
+    vals = {}
+    for k in ("R", "l_s", "l_p", "t_c", "t_s"):
+        vals[k] = design[k] + tolerance_m * rng.uniform(-1, 1, samples)
+    lg = design["alpha"] * design["l_p"] + tolerance_m * rng.uniform(-1, 1, samples)
+    vals["alpha"] = lg / vals["l_p"]
+    perf = evaluate(mech, vals, cfg.actuator, cfg.fatigue)
+    out: dict[str, Any] = {"tolerance_m": tolerance_m, "samples": samples, "seed": seed}
+    for key in ("k_in_n_per_m", "k_out_n_per_m", "f1_hz", "amplification", "stroke_m",
+                "fatigue_safety_factor"):
+        v = np.asarray(perf[key], float)
+        out[key] = {"mean": float(v.mean()), "std": float(v.std(ddof=1)),
+                    "p5": float(np.percentile(v, 5)), "p95": float(np.percentile(v, 95)),
+                    "rel_std": float(v.std(ddof=1) / v.mean())}
+    return out
+
+
+def pareto_designs(cfg: OptimizeConfig, n: int, *, samples: int = 20000, seed: int = 0
+                   ) -> list[dict[str, Any]]:
+    """Non-dominated designs (maximise stroke, f1 and k_out) among a Sobol sample of the
+    bounds that meets the constraints; up to ``n`` spread along the stroke axis."""
+    from scipy.stats import qmc
+
+    mech = cfg.mechanism()
+    lo = np.array([cfg.bounds[k][0] for k in DESIGN_VARS])
+    hi = np.array([cfg.bounds[k][1] for k in DESIGN_VARS])
+    X = qmc.scale(qmc.Sobol(6, seed=seed).random(samples), lo, hi)
+    vals = {k: X[:, i] for i, k in enumerate(DESIGN_VARS)}
+    perf = evaluate(mech, vals, cfg.actuator, cfg.fatigue)
+    ok = _penalty(perf, vals, cfg) == 0
+    F = np.column_stack([perf["stroke_m"], perf["f1_hz"], perf["k_out_n_per_m"]])[ok]
+    Xo = X[ok]
+    keep = np.ones(F.shape[0], bool)
+    for i in range(F.shape[0]):
+        if keep[i]:
+            dominated = np.all(F >= F[i], axis=1) & np.any(F > F[i], axis=1)
+            if np.any(dominated):
+                keep[i] = False
+    idx = np.flatnonzero(keep)
+    idx = idx[np.argsort(F[idx, 0])]
+    if idx.size > n:
+        idx = idx[np.linspace(0, idx.size - 1, n).round().astype(int)]
+    return [{"design": {k: float(Xo[i, j]) for j, k in enumerate(DESIGN_VARS)},
+             "stroke_m": float(F[i, 0]), "f1_hz": float(F[i, 1]),
+             "k_out_n_per_m": float(F[i, 2])} for i in idx]
+
+
+def predicted_plant(perf: dict[str, Any], actuator: Actuator) -> dict[str, Any]:
+    """Eq. 8 parameters before hardware exists: f0 = f1 of the modal analysis, the gain the
+    stroke per command volt (free stroke over max_voltage/amplifier_gain volts), tau = R_a C_p
+    (Eq. 8 with R_p >> R_a), zeta as configured."""
+    volts = actuator.max_voltage_v / actuator.amplifier_gain
+    return {"gain": float(np.asarray(perf["stroke_m"]).ravel()[0]) / volts,
+            "f0_hz": float(np.asarray(perf["f1_hz"]).ravel()[0]),
+            "zeta": actuator.damping_ratio,
+            "tau_s": actuator.amplifier_resistance_ohm * actuator.capacitance_f}

@@ -1,0 +1,116 @@
+"""Performance of a mechanism design: k_in, k_out, A_r, modes, stroke, stress, fatigue.
+
+Definitions (FTS paper Sec. II-A):
+- k_in = 1/u_x,18 under F_18 = [1, 0, l18] (unit PEA force with its moment arm);
+- A_r = u_x,4 / u_x,18 for that load; parasitic ratio = |u_y,4 / u_x,4|;
+- k_out = 1/u_x,4 under F_4 = [1, 0, 0] with the input free;
+- f1, f2 from det(K - w^2 M) = 0;
+- stroke s = k_p d_o A_r / (k_p + k_in) (Eq. 3), the PEA a spring k_p with free stroke d_o;
+- hinge stress at full stroke sigma = K_t (6 M_c/(b t^2) + |N|/(b t)), M_c the bending moment
+  at the notch centre; leaves 6 M/(b t^2) + |N|/(b t) at their roots;
+- Goodman safety factor for the 0 -> sigma_max cycle (Eq. 4):
+  S_f = (K_f sigma/(2 sigma_e) + K_f sigma/(2 sigma_u))^-1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .elements import circular_notch_kt
+from .model import Mechanism
+
+__all__ = ["Actuator", "Fatigue", "evaluate", "goodman_safety_factor"]
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """PEA and amplifier (FTS paper Sec. II-A, IV: PI P-887.51, amplifier gain 10)."""
+
+    stiffness_n_per_m: float = 100e6
+    free_stroke_m: float = 15e-6
+    max_voltage_v: float = 100.0  # at the PEA for the full free stroke
+    amplifier_gain: float = 10.0
+    capacitance_f: float = 3.1e-6
+    amplifier_resistance_ohm: float = 48.0  # with C_p: tau = R_a C_p = 1.5e-4 s (Eq. 8)
+    damping_ratio: float = 0.008  # structural damping assumed for the predicted plant
+
+
+@dataclass(frozen=True)
+class Fatigue:
+    k_f: float = 1.4
+    ultimate_pa: float = 1274e6
+    endurance_pa: float = 700e6
+
+
+def goodman_safety_factor(sigma_max: NDArray | float, f: Fatigue = Fatigue()) -> NDArray:
+    """Eq. 4 for a 0 -> sigma_max cycle (alternating = mean = sigma_max/2)."""
+    s = np.asarray(sigma_max, float)
+    with np.errstate(divide="ignore"):
+        return 1.0 / (f.k_f * s / (2 * f.endurance_pa) + f.k_f * s / (2 * f.ultimate_pa))
+
+
+def evaluate(mech: Mechanism, values: dict[str, Any], actuator: Actuator = Actuator(),
+             fatigue: Fatigue = Fatigue(), *, n_modes: int = 2,
+             with_shapes: bool = False) -> dict[str, Any]:
+    """Performance of one design or a batch (arrays of shape (B,) in ``values``)."""
+    asm = mech.assemble(values)
+    p = asm.params
+    n_in, n_out = mech.input_node, mech.output_node
+    arm = np.asarray(mech.input_moment_arm(p), float)
+    u_in, u_out = asm.solve({(n_in, 0): 1.0, (n_in, 2): arm}, {(n_out, 0): 1.0})
+    x_in = u_in[:, mech.dof(n_in, 0)]
+    x4 = u_in[:, mech.dof(n_out, 0)]
+    k_in = 1.0 / x_in
+    amp = x4 / x_in
+    k_out = 1.0 / u_out[:, mech.dof(n_out, 0)]
+    freqs, shapes = asm.modes(n_modes, shapes=with_shapes)
+    kp, d0 = actuator.stiffness_n_per_m, actuator.free_stroke_m
+    stroke = kp * d0 * amp / (kp + k_in)
+    # stress at full stroke: the paper's load case (Sec. II-B), the input node displaced by
+    # the PEA's free stroke d_o (conservative: the loaded stroke is d_o k_p/(k_p + k_in))
+    scale = d0 / x_in
+    sig = _max_stress(asm, u_in * scale[:, None])
+    out: dict[str, Any] = {
+        "k_in_n_per_m": k_in, "k_out_n_per_m": k_out, "amplification": amp,
+        "f1_hz": freqs[:, 0], "f2_hz": freqs[:, 1] if n_modes > 1 else None,
+        "stroke_m": stroke,
+        "parasitic_ratio": np.abs(u_in[:, mech.dof(n_out, 1)] / x4),
+        "max_stress_pa": sig["max"], "max_stress_element": sig["where"],
+        "fatigue_safety_factor": goodman_safety_factor(sig["max"], fatigue),
+    }
+    if with_shapes:
+        out["mode_shapes"] = shapes
+        out["static_shape"] = u_in * scale[:, None]
+        out["coordinates"] = asm.xy
+    return out
+
+
+def _max_stress(asm: Any, u: NDArray[np.float64]) -> dict[str, Any]:
+    b = np.asarray(asm.params["b"], float).reshape(-1, 1) * np.ones((u.shape[0], 1))
+    best = np.zeros(u.shape[0])
+    where = np.full(u.shape[0], "", dtype=object)
+    for kind, group, Ke, lam, idx, sz in asm.info:
+        if kind == "rigid":
+            continue
+        ue = np.einsum("beij,bej->bei", lam, u[:, idx])  # local displacements (B, n_e, 6)
+        fe = np.einsum("beij,bej->bei", Ke, ue)  # local end forces [i; j]
+        fxj, fyj, mj = fe[..., 3], fe[..., 4], fe[..., 5]
+        t = sz["thickness"]
+        if kind == "hinge":
+            R = sz["radius"]
+            mc = np.abs(mj + fyj * R)  # M(x) = M_j + F_y,j (l - x), at the centre x = R
+            s = circular_notch_kt(R, t) * (6 * mc / (b * t**2) + np.abs(fxj) / (b * t))
+        else:
+            s = 6 * np.maximum(np.abs(fe[..., 2]), np.abs(mj)) / (b * t**2) + np.abs(fxj) / (
+                b * t)
+        k = np.argmax(s, axis=1)
+        smax = s[np.arange(s.shape[0]), k]
+        better = smax > best
+        best = np.where(better, smax, best)
+        names = np.array([e.name for e in group], dtype=object)
+        where = np.where(better, names[k], where)
+    return {"max": best, "where": where}

@@ -1,0 +1,127 @@
+"""FTS template at Table I and the optimisation (issue #6; FTS paper Sec. II, Tables I-II)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fts_tool.errors import InputError
+from fts_tool.mechanism.optimize import (
+    OptimizeConfig,
+    load_config,
+    objective,
+    optimize_design,
+    tolerance_study,
+)
+from fts_tool.mechanism.performance import evaluate, goodman_safety_factor
+
+from ..conftest import run_fts
+
+TABLE2 = {"k_in_n_per_m": 28.32e6, "k_out_n_per_m": 4.63e6, "f1_hz": 2949.0,
+          "amplification": 1.91}
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return OptimizeConfig()
+
+
+@pytest.fixture(scope="module")
+def table1(cfg):
+    return evaluate(cfg.mechanism(), cfg.design, cfg.actuator, cfg.fatigue)
+
+
+@pytest.mark.parametrize("key", list(TABLE2))
+def test_table1_design_reproduces_table2_analytical(table1, key):
+    """Table I dimensions -> Table II analytical values within 10 % (the template's unstated
+    dimensions were calibrated once against them: docs/reproduction.md)."""
+    assert float(table1[key][0]) == pytest.approx(TABLE2[key], rel=0.10)
+
+
+def test_second_mode_far_above_first(table1):
+    """Sec. II-B: the second mode (17 kHz FEA) is far above the first."""
+    assert table1["f2_hz"][0] > 3 * table1["f1_hz"][0]
+
+
+def test_goodman_eq4():
+    """Eq. 4 with sigma_m = 340 MPa, K_f = 1.4, sigma_u = 1274, sigma_e = 700 MPa: 1.898."""
+    assert float(goodman_safety_factor(340e6)) == pytest.approx(1.898, abs=5e-4)
+
+
+def test_stroke_formula(table1, cfg):
+    """Eq. 3's stroke term s = k_p d_o A_r/(k_p + k_in), k_p = 100 N/um, d_o = 15 um."""
+    kin, ar = float(table1["k_in_n_per_m"][0]), float(table1["amplification"][0])
+    assert float(table1["stroke_m"][0]) == pytest.approx(100e6 * 15e-6 * ar / (100e6 + kin))
+
+
+@pytest.fixture(scope="module")
+def optimum(cfg):
+    return optimize_design(cfg, seed=0)
+
+
+def test_default_optimisation(optimum, cfg, table1):
+    """Converges, meets its constraints, is reproducible, and beats Table I's objective
+    evaluated with the same model and targets."""
+    assert "successfully" in optimum.message
+    assert float(optimum.performance["fatigue_safety_factor"][0]) >= 1.5 - 1e-6
+    o_table1 = float(objective(table1, cfg)[0][0])
+    assert optimum.objective <= o_table1
+    for k, (lo, hi) in cfg.bounds.items():
+        assert lo - 1e-12 <= optimum.design[k] <= hi + 1e-12
+    assert optimum.history == sorted(optimum.history, reverse=True)  # best-so-far history
+    again = optimize_design(cfg, seed=0, maxiter=20)
+    first = optimize_design(cfg, seed=0, maxiter=20)
+    assert again.design == first.design
+
+
+def test_tolerance_study(cfg):
+    """Thin hinges: stiffness ~ t^2.5, so +/-10 um on a 0.4 mm hinge moves k_in by a few %."""
+    t = tolerance_study(cfg, cfg.design, 10e-6, samples=300)
+    assert 0.005 < t["k_in_n_per_m"]["rel_std"] < 0.1
+    assert t["f1_hz"]["p5"] < t["f1_hz"]["mean"] < t["f1_hz"]["p95"]
+
+
+def test_config_errors(tmp_path: Path):
+    p = tmp_path / "c.toml"
+    p.write_text("[targets]\nstroke = 1\n")
+    with pytest.raises(InputError, match="valid: stroke_m"):
+        load_config(p)
+    p.write_text("[bounds]\nR = [2e-3, 1e-3]\n")
+    with pytest.raises(InputError, match="lower < upper"):
+        load_config(p)
+    p.write_text("[design]\nt_c = 0.1e-3\n")
+    with pytest.raises(InputError, match="minimum feature"):
+        load_config(p)
+    p.write_text("[design]\nl_p = -1e-3\n")
+    with pytest.raises(InputError, match="positive"):
+        load_config(p)
+    p.write_text("[template]\nname = 'fts_zhu2019'\nwidth = 1e-2\n")
+    with pytest.raises(InputError, match="unknown template parameter"):
+        load_config(p).mechanism()
+
+
+def test_cli_evaluate_and_chain_to_tune(tmp_path: Path):
+    out = tmp_path / "mechanism.json"
+    r = run_fts("optimize", "--evaluate", "-o", str(out), "--plant-out",
+                str(tmp_path / "plant.json"), "--plot-mode", str(tmp_path / "mode.png"))
+    assert r.code == 0, r.stderr
+    m = json.loads(out.read_text())
+    assert m["schema"] == "fts.mechanism/1" and m["optimizer"] is None
+    assert m["performance"]["k_in_n_per_m"] == pytest.approx(28.32e6, rel=0.1)
+    assert m["predicted_plant"]["model"]["params"]["f0_hz"] == pytest.approx(
+        m["performance"]["f1_hz"])
+    r = run_fts("tune", str(out), "-q", "--no-dob", "--no-ff", "--crossover-hz", "300",
+                "-o", str(tmp_path / "c.json"))
+    assert r.code == 0, r.stderr
+    r = run_fts("optimize", "--plot", str(tmp_path / "x.png"), "--evaluate", "-o",
+                str(tmp_path / "m2.json"))
+    assert r.code == 2 and "--evaluate" in r.stderr and not (tmp_path / "m2.json").exists()
+
+
+def test_cli_bad_config_exit_2(tmp_path: Path):
+    p = tmp_path / "c.toml"
+    p.write_text("[weights]\nspeed = 1\n")
+    r = run_fts("optimize", str(p), "-o", str(tmp_path / "m.json"))
+    assert r.code == 2 and r.stderr.count("\n") == 1 and "stroke, k_out, f" in r.stderr
