@@ -32,7 +32,8 @@ def _root(
     """fts: the open toolchain for fast tool servos and nanopositioners."""
 
 
-from . import identify as _identify  # noqa: E402,F401  (registers commands)
+from . import demo as _demo  # noqa: E402,F401  (registers commands)
+from . import identify as _identify  # noqa: E402,F401
 from . import optimize as _optimize  # noqa: E402,F401
 from . import schema as _schema  # noqa: E402,F401
 from . import tune as _tune  # noqa: E402,F401

@@ -371,19 +371,23 @@ def _simulate_feedback(plant: Plant, c: Controller, opts: VerifyOptions, closed:
 
 
 def _continuous(plant: Plant, c: Controller, sc: Any, closed: dict[str, Any]) -> dict[str, Any]:
-    """Linear continuous closed loops (no hysteresis, exact delay via 5th-order Pade)."""
+    """Linear continuous closed loops (no hysteresis; delay by a 5th-order Pade), built as
+    state-space interconnections: transfer-function algebra on SI coefficients gives
+    high-order polynomials whose realisations are numerically unstable."""
     import control
 
     assert plant.model is not None
-    P = control.tf(plant.model.num, plant.model.den)
+    P = control.ss(control.tf(plant.model.num, plant.model.den))
     if plant.model.delay_s:
-        P = P * control.tf(*control.pade(plant.model.delay_s, 5))
-    C = control.tf(c.feedback.num, c.feedback.den)
+        P = P * control.ss(control.tf(*control.pade(plant.model.delay_s, 5)))
+    C = control.ss(control.tf(c.feedback.num, c.feedback.den))
     out: dict[str, Any] = {}
-    systems = {"pid": control.feedback(C * P, 1)}
+    # r -> y with u = C (r - y) [+ F r]: y = P (C + F) S r, S = 1/(1 + P C)
+    S = control.feedback(control.ss([], [], [], [[1.0]]), P * C)
+    systems = {"pid": P * C * S}
     if c.feedforward is not None:
-        F = control.tf(c.feedforward.num, c.feedforward.den)
-        systems["pid+ff"] = (C + F) * P * control.feedback(1, C * P)
+        F = control.ss(control.tf(c.feedforward.num, c.feedforward.den))
+        systems["pid+ff"] = P * (C + F) * S
     for name, sys in systems.items():
         y = control.forced_response(sys, sc.t, sc.r).outputs
         keep = sc.t >= sc.settle_s

@@ -1,0 +1,70 @@
+"""``fts demo``: the whole chain on the bundled FTS example."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from . import app
+from .common import QuietOpt, boundary, console
+
+
+@app.command("demo")
+@boundary
+def demo_cmd(
+    out: Path = typer.Option(Path("fts-demo"), "--out", help="Directory for every artefact, "
+                             "plot and report.md."),
+    json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+    quiet: bool = QuietOpt,
+) -> None:
+    """Run optimize -> identify -> tune -> verify on the FTS paper's system (no network)."""
+    import json
+
+    from ..demo import DEMO_STEPS, run_demo
+
+    show = not (quiet or json_out)
+    if show and sys.stderr.isatty():
+        from rich.progress import Progress
+
+        with Progress(console=console(), transient=True) as prog:
+            task = prog.add_task("fts demo", total=len(DEMO_STEPS))
+
+            def step(name: str) -> None:
+                prog.update(task, advance=0 if name == DEMO_STEPS[0] else 1,
+                            description=f"fts demo: {name}")
+
+            summary = run_demo(out, command=sys.argv, progress=step)
+    else:
+        summary = run_demo(out, command=sys.argv,
+                           progress=(lambda n: console().print(f"... {n}")) if show else None)
+    if json_out:
+        sys.stdout.write(json.dumps(summary, indent=2, default=str) + "\n")
+    if show:
+        from rich.table import Table
+
+        t = Table(title="fts demo — FTS paper (Zhu et al.), end to end", header_style="bold")
+        t.add_column("quantity")
+        t.add_column("value", justify="right")
+        s = summary
+        t.add_row("stroke / f1 / k_out (optimised flexure)",
+                  f"{s['stroke_um']:.2f} µm / {s['f1_hz']:.0f} Hz / {s['k_out_n_per_um']:.2f} "
+                  "N/µm")
+        t.add_row("identified f0 / ζ / ε", f"{s['identified_f0_hz']:.1f} Hz / "
+                  f"{s['identified_zeta']:.5f} / {s['identified_gain_um_per_v']:.4f} µm/V")
+        t.add_row("PID ρ1 / ρ2 / ρ3", f"{s['kp_v_per_um']:.3f} V/µm / {s['ki_v_per_um_s']:.0f} "
+                  f"V/(µm·s) / {s['kd_v_s_per_um']:.3e} V·s/µm")
+        t.add_row("gain margin / phase margin", f"{s['gain_margin']:.2f} "
+                  f"({s['gain_margin_db']:.1f} dB) / {s['phase_margin_deg']:.1f}°")
+        t.add_row("crossover / bandwidth PID / PID+FF", f"{s['crossover_hz']:.0f} / "
+                  f"{s['bandwidth_pid_hz']:.0f} / {s['bandwidth_full_hz']:.0f} Hz")
+        t.add_row("max error 100 Hz 5 µm: PID / +FF / +FF+DOB",
+                  f"{s['error_pid_um']:.3f} / {s['error_pid_ff_um']:.3f} / "
+                  f"{s['error_pid_ff_dob_um']:.3f} µm")
+        t.add_row("verification", "PASSED" if s["passed"] else "FAILED")
+        t.add_row("time", f"{s['seconds']:.1f} s")
+        console().print(t)
+        console().print(f"wrote {out}/ (report.md, artefacts, plots)")
+    if not summary["passed"]:
+        raise typer.Exit(1)
