@@ -477,6 +477,7 @@ class Mechanism(_Frozen):
     actuator: dict[str, float] = Field(default_factory=dict)
     tolerance: dict[str, Any] | None = None
     pareto: list[dict[str, Any]] | None = None
+    fe_check: dict[str, Any] | None = Field(default=None, description="2D FE vs matrix model")
     predicted_plant: Plant
     provenance: Provenance | None = None
 

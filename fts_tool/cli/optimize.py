@@ -33,6 +33,11 @@ def optimize_cmd(
     plot_mode: Path = typer.Option(None, "--plot-mode", help="Deformed shape and first mode."),
     plant_out: Path = typer.Option(None, "--plant-out", help="Also write the predicted plant "
                                    "(fts.plant/1)."),
+    check_fe: bool = typer.Option(False, "--check-fe", help="Independent 2D FE of the result "
+                                  "beside the matrix model (needs fts-tool[fe])."),
+    fe_plane: str = typer.Option("stress", "--fe-plane", help="stress or strain (2D FE)."),
+    plot_fe: Path = typer.Option(None, "--plot-fe", help="Directory for the FE mesh and mode "
+                                 "figures."),
     json_out: bool = JsonOpt,
     quiet: bool = QuietOpt,
 ) -> None:
@@ -47,6 +52,13 @@ def optimize_cmd(
         raise InputError("--plot draws the optimiser's convergence: not with --evaluate",
                          where="--plot")
     output = output or Path("mechanism.json")
+    if (check_fe or plot_fe is not None):
+        from ..mechanism.fe import require_fe
+
+        require_fe()
+        if fe_plane not in ("stress", "strain"):
+            raise InputError(f"unknown plane model {fe_plane!r}; expected stress or strain",
+                             where="--fe-plane")
     from ..mechanism.optimize import load_config
 
     cfg = load_config(config)
@@ -61,6 +73,15 @@ def optimize_cmd(
                               pareto=pareto, progress=progress_cb)
     finally:
         done()
+    fe_result = None
+    if check_fe or plot_fe is not None:
+        from ..mechanism.fe import check_fe as run_fe_check
+
+        if not (quiet or json_out):
+            console().print("2D FE check (two meshes) ...")
+        fe_summary, fe_result = run_fe_check(cfg, result.artefact.design.model_dump(),
+                                             plane=fe_plane)
+        result.artefact = result.artefact.model_copy(update={"fe_check": fe_summary})
     art = with_provenance(result.artefact, make_provenance(
         sys.argv, {"config": config} if config else {}))
     emit_artefact(art, output, json_out=json_out)
@@ -75,6 +96,10 @@ def optimize_cmd(
         from ..plots.mechanism import save_mode_shape
 
         save_mode_shape(result.mechanism, result.shapes, plot_mode)
+    if plot_fe is not None and fe_result is not None:
+        from ..plots.fe import save_fe_plots
+
+        save_fe_plots(fe_result, plot_fe)
     if not (quiet or json_out):
         _summary(art, output)
 
@@ -124,6 +149,27 @@ def _summary(art: Any, output: Path) -> None:
             t.add_row(f"tolerance spread {k}", f"±{100 * art.tolerance[k]['rel_std']:.2f} %",
                       "(1σ)")
     out.print(t)
+    if art.fe_check:
+        fe = art.fe_check
+        ft = Table(title=f"matrix model vs 2D FE (plane {fe['plane']}; Table II layout)",
+                   header_style="bold")
+        for c in ("", "matrix", "2D FE", "error", "matrix (FE-calibrated hinges)", "error",
+                  "mesh change"):
+            ft.add_column(c, justify="right")
+        units = {"k_in_n_per_m": ("k_in N/µm", 1e-6), "k_out_n_per_m": ("k_out N/µm", 1e-6),
+                 "f1_hz": ("f1 Hz", 1.0), "f2_hz": ("f2 Hz", 1.0),
+                 "amplification": ("A_r", 1.0)}
+        for k, r in fe["rows"].items():
+            name, sc = units[k]
+            ft.add_row(name, f"{r['matrix'] * sc:.4g}", f"{r['fe'] * sc:.4g}",
+                       f"{100 * r['error']:+.1f} %",
+                       f"{r.get('matrix_fe_corrected', float('nan')) * sc:.4g}",
+                       f"{100 * r.get('error_corrected', float('nan')):+.1f} %",
+                       f"{100 * fe['convergence'][k]:+.2f} %")
+        out.print(ft)
+        out.print(f"peak von Mises (FE): {fe['max_von_mises_pa'] / 1e6:.0f} MPa at "
+                  f"{fe['max_von_mises_at']}; meshes: "
+                  + ", ".join(f"{m['nodes']} nodes ({m['seconds']:.1f} s)" for m in fe["mesh"]))
     if art.pareto:
         out.print(f"{len(art.pareto)} Pareto designs written to {output}")
     out.print(f"wrote {output}")

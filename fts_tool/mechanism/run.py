@@ -36,7 +36,7 @@ __all__ = ["OptimizeRun", "run_optimize"]
 
 @dataclass
 class OptimizeRun:
-    artefact: Mechanism
+    artefact: Mechanism  # replaced (model_copy) when the FE check is added
     mechanism: MechanismModel
     shapes: dict[str, Any]
     history: list[float]
