@@ -13,7 +13,21 @@ from numpy.typing import NDArray
 from ..errors import InputError
 
 __all__ = ["TimeSeries", "FrfTable", "read_timeseries", "read_frf_csv", "read_measurement",
-           "sniff_csv"]
+           "sniff_csv", "read_toml"]
+
+
+def read_toml(path: str | os.PathLike[str]) -> dict[str, object]:
+    """A TOML file as a dict; a missing or malformed file is an InputError naming it."""
+    import tomllib
+
+    where = str(path)
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError("file not found", where=where) from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"invalid TOML ({err})", where=where) from None
 
 
 @dataclass

@@ -184,6 +184,17 @@ def _materials(E: float, nu: float, plane: str) -> tuple[float, float]:
     return lam, mu
 
 
+def _elastic(gmsh: Any, E: float, nu: float, plane: str) -> tuple[Any, Any]:
+    """Mesh the current gmsh model; P2 vector basis and its elasticity stiffness."""
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri
+    from skfem.models.elasticity import linear_elasticity
+
+    pts, tri = _mesh_to_arrays(gmsh)
+    basis = Basis(MeshTri(pts, tri), ElementVector(ElementTriP2()))
+    lam, mu = _materials(E, nu, plane)
+    return basis, linear_elasticity(lam, mu).assemble(basis)
+
+
 def _solve_static(K: Any, f: NDArray, fixed: NDArray) -> NDArray:
     from skfem import condense, solve
 
@@ -397,8 +408,7 @@ def hinge_stiffness_fe(R: float, t: float, E: float, nu: float, *, plane: str = 
     """Rotational stiffness (N m/rad per metre of width) of a right-circular notch hinge
     between two end blocks; the rotation is the rigid fit of the sections at x = +/- R."""
     require_fe()
-    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, condense, solve
-    from skfem.models.elasticity import linear_elasticity
+    from skfem import condense, solve
 
     gmsh = _gmsh_session()
     occ = gmsh.model.occ
@@ -416,10 +426,7 @@ def hinge_stiffness_fe(R: float, t: float, E: float, nu: float, *, plane: str = 
     fm.setAsBackgroundMesh(f_id)
     gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-    pts, tri = _mesh_to_arrays(gmsh)
-    basis = Basis(MeshTri(pts, tri), ElementVector(ElementTriP2()))
-    lam, mu = _materials(E, nu, plane)
-    K = linear_elasticity(lam, mu).assemble(basis)
+    basis, K = _elastic(gmsh, E, nu, plane)
     X = basis.doflocs
     left = np.flatnonzero(np.abs(X[0] + R + block) < 1e-12)
     right_x = np.flatnonzero((np.abs(X[0] - R - block) < 1e-12) & (np.arange(basis.N) % 2 == 0))
@@ -444,18 +451,14 @@ def cantilever_fe(L: float, t: float, E: float, nu: float, *, plane: str = "stra
                   size: float | None = None) -> float:
     """Tip stiffness (N/m per metre of width) of a clamped leaf under a uniform tip shear."""
     require_fe()
-    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, condense, solve
-    from skfem.models.elasticity import linear_elasticity
+    from skfem import condense, solve
 
     gmsh = _gmsh_session()
     gmsh.model.occ.addRectangle(0, -t / 2, 0, L, t)
     gmsh.model.occ.synchronize()
     gmsh.option.setNumber("Mesh.MeshSizeMax", size or t / 6)
     gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
-    pts, tri = _mesh_to_arrays(gmsh)
-    basis = Basis(MeshTri(pts, tri), ElementVector(ElementTriP2()))
-    lam, mu = _materials(E, nu, plane)
-    K = linear_elasticity(lam, mu).assemble(basis)
+    basis, K = _elastic(gmsh, E, nu, plane)
     X = basis.doflocs
     left = np.flatnonzero(np.abs(X[0]) < 1e-12)
     tip_y = np.flatnonzero((np.abs(X[0] - L) < 1e-12) & (np.arange(basis.N) % 2 == 1))

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..io.readers import read_toml
 from . import elements as el
 from .expr import Expr, compile_expr
 
@@ -251,16 +252,8 @@ class Assembled:
 
 def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
     """Read a mechanism definition (TOML)."""
-    import tomllib
-
     where = str(path)
-    try:
-        with open(path, "rb") as fh:
-            d = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError("file not found", where=where) from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"invalid TOML ({err})", where=where) from None
+    d = read_toml(path)
     try:
         params = {k: float(v) for k, v in d["parameters"].items()}
         nodes = {int(k): (compile_expr(v[0], f"{where}: nodes.{k}"),

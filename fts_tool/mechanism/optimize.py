@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..io.readers import read_toml
 from .model import Mechanism, load_mechanism
 from .performance import Actuator, Fatigue, evaluate
 
@@ -82,16 +83,8 @@ def load_config(path: str | os.PathLike[str] | None) -> OptimizeConfig:
     cfg = OptimizeConfig()
     if path is None:
         return cfg
-    import tomllib
-
     where = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError("file not found", where=where) from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"invalid TOML ({err})", where=where) from None
+    data = read_toml(path)
     for table, content in data.items():
         if table not in _TABLES:
             raise InputError(f"unknown table [{table}]; valid: {', '.join(_TABLES)}",

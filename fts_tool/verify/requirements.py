@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 from ..errors import InputError
+from ..io.readers import read_toml
 
 __all__ = ["Requirements", "load_requirements", "requirements_from_specs", "SCENARIO_KEYS"]
 
@@ -70,16 +71,8 @@ def _number(value: Any, where: str) -> float:
 
 def load_requirements(path: str | os.PathLike[str]) -> Requirements:
     """Read the ``[requirements]`` table of a TOML file."""
-    import tomllib
-
     where = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError("file not found", where=where) from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"invalid TOML ({err})", where=where) from None
+    data = read_toml(path)
     unknown_top = set(data) - {"requirements"}
     if unknown_top:
         raise InputError(f"unknown table(s) {sorted(unknown_top)}; expected [requirements]",

@@ -206,3 +206,18 @@ def test_npz_and_mat_inputs(tmp_path: Path):
     for name in ("d.npz", "d.mat"):
         ts = read_timeseries(tmp_path / name)
         assert ts.fs == pytest.approx(1e3) and np.allclose(ts.y, y)
+
+
+def test_order_auto_finds_three_modes():
+    """--order auto on a synthetic three-mode FRF (pairs at 300, 800, 1500 Hz, zeta 1 %):
+    the validation scan settles on 6 poles and the fit recovers the modes."""
+    f = np.linspace(50, 2500, 1500)
+    s = 2j * np.pi * f
+    h = sum(g / (s**2 + 2 * 0.01 * (2 * np.pi * fn) * s + (2 * np.pi * fn) ** 2)
+            for fn, g in ((300, 1e3), (800, -2e3), (1500, 5e3)))
+    r = identify(FrfTable(f, h), IdentifyOptions(model="rational", order_auto=True,
+                                                 estimate_delay=False))
+    assert "order auto: 6 poles" in r.plant.fit.method
+    poles = np.roots(r.plant.model.den)
+    got = np.sort(np.abs(poles[poles.imag > 0])) / (2 * np.pi)
+    np.testing.assert_allclose(got, [300, 800, 1500], rtol=1e-3)

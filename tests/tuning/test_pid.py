@@ -285,3 +285,19 @@ def test_pid_tf_matches_eq9():
     s = 1j * 2 * np.pi * 700
     direct = -0.25 + 2968 / s + 1.06e-5 * 5e4 * s / (s + 5e4)
     assert np.polyval(num, s) / np.polyval(den, s) == pytest.approx(direct, rel=1e-12)
+
+
+@pytest.mark.parametrize("f0", [100.0, 50e3])
+def test_resonance_range_extremes(f0):
+    """Issue #3: plants with resonances from 100 Hz to 50 kHz solve equally well (scaled LP);
+    crossover at f0/8, derivative pole at 2.5 f0, sample rate 20 f0 (at least 50 kHz)."""
+    plant = parse_artefact({"schema": "fts.plant/1", "model": {"structure": "fts3", "params": {
+        "gain": 1e-6, "f0_hz": f0, "zeta": 0.01, "tau_s": 0.0}}}, "plant")
+    c = tune_pid(plant, crossover_hz=f0 / 8, phase_margin_deg=45,
+                 derivative_pole_rad_s=2 * np.pi * 2.5 * f0, dob_cutoff_hz=None,
+                 ff_cutoff_hz=None, sample_rate_hz=max(50e3, 20 * f0)).controller
+    assert c.solver.status == "optimal"
+    C = _tf(c.feedback.num, c.feedback.den)
+    P = _tf(plant.model.num, plant.model.den)
+    gm, pm, *_ = control.stability_margins(C * P)
+    assert gm >= 1.5 * 0.99 and pm >= 45 - 0.5
