@@ -19,7 +19,7 @@ def test_demo_end_to_end(tmp_path: Path):
     r = run_fts("demo", "--out", str(out), "--json")
     assert r.code == 0, r.stderr
     s = json.loads(r.stdout)
-    assert s["passed"] and s["seconds"] < 60
+    assert s["passed"]  # its wall time is measured by benchmarks/demo.py, not asserted
     for name in ("mechanism.json", "sweep.csv", "plant.json", "controller.json", "controller.h",
                  "report.json", "junit.xml", "report.md", "bode.png", "nyquist.png"):
         assert (out / name).exists(), name

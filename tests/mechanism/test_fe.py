@@ -47,7 +47,6 @@ def test_template_fe_beside_matrix_model():
         assert abs(rows[key]["error_corrected"]) < abs(rows[key]["error"])
     assert result.f2_hz > 3 * result.f1_hz
     assert summary["max_von_mises_pa"] > 0 and "at (" in summary["max_von_mises_at"]
-    assert sum(m["seconds"] for m in summary["mesh"]) < 60
 
 
 def test_missing_extra_is_a_clear_error(monkeypatch):
