@@ -99,7 +99,7 @@ def run_demo(out: Path, *, command: list[str] | None = None,
                            make_provenance(command, {"plant": out / "plant.json"}))
     save_artefact(ctrl, out / "controller.json")
     write_text_atomic(out / "controller.h", controller_c_header(ctrl))
-    design.save_plot(out / "nyquist.png")  # type: ignore[attr-defined]
+    design.save_plot(out / "nyquist.png")
     mark("tune", s)
 
     # 5. verification

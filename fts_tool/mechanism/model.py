@@ -141,9 +141,6 @@ class Mechanism:
                 R, t = sz["radius"], sz["thickness"]
                 if np.any(np.abs(L - 2 * R) > 1e-9 + 1e-6 * L):
                     raise InputError("hinge nodes must be 2R apart", where=self.name)
-                if np.any(t >= 2 * R * 10):
-                    raise InputError("hinge thickness is not small against its radius",
-                                     where=self.name)
                 corr = _hinge_fe_factors(R, t) if float(np.max(p.get(
                     "hinge_correction", 0.0))) else None
                 C = el.hinge_compliance(R, t, bb, E, nu, shear=self.timoshenko,

@@ -102,6 +102,12 @@ class PidDesign:
     margins: Margins
     warnings: list[str] = field(default_factory=list)
 
+    def save_plot(self, path: Any) -> None:
+        """Nyquist figure with the constraint lines l1, l2 (Fig. 4)."""
+        from ..plots.nyquist import save_pid_nyquist
+
+        save_pid_nyquist(self, path)
+
     def loop(self) -> NDArray[np.complex128]:
         p = self.controller.pid
         assert p is not None
@@ -477,11 +483,3 @@ def _design_dob(pm_tf: Tf, c_tf: Tf, delay_s: float, cutoff_hz: float, uncertain
     )
     return design, q
 
-
-def _save_plot(self: PidDesign, path: Any) -> None:
-    from ..plots.nyquist import save_pid_nyquist
-
-    save_pid_nyquist(self, path)
-
-
-PidDesign.save_plot = _save_plot  # type: ignore[attr-defined]
