@@ -580,6 +580,7 @@ def iff_oversampling(c: Controller, fp: Any, fs: float) -> int:
 
 def _sim_iff(fp: Any, samples: list[Any], sc: Any, c: Controller, hyst: BoucWen | None,
              sat: float | None, opts: VerifyOptions, fs: float) -> SimResult:
+    """IFF + structured PI, sampled; sensor noise on the position measurement (seeded)."""
     from ..tuning.discretize import discretize
 
     assert c.iff is not None and c.discrete is not None
@@ -589,9 +590,12 @@ def _sim_iff(fp: Any, samples: list[Any], sc: Any, c: Controller, hyst: BoucWen 
     frc = discretize_plant([s.force for s in samples], inner)
     c_hat = discretize(_tf(c.iff.controller), inner, "tustin")
     blk = c.discrete.blocks
+    noise = (opts.noise_rms * np.random.default_rng(opts.seed).standard_normal(
+        (len(samples), sc.t.size)) if opts.noise_rms > 0 else None)
     return simulate_iff(pos, frc, sc.r, sc.disturbance,
                         tracking=(blk["feedback"].num, blk["feedback"].den), iff=c_hat,
-                        hysteresis=hyst, saturation=sat, oversample=n_over, sample_rate_hz=fs)
+                        hysteresis=hyst, saturation=sat, noise=noise, oversample=n_over,
+                        sample_rate_hz=fs)
 
 
 def _monte_carlo_iff(plant: Plant, c: Controller, opts: VerifyOptions, blk: Any,

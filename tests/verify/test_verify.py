@@ -190,3 +190,20 @@ def test_iff_beta_tolerance_to_actuator_gain():
                                                     amplitude=1e-6)).report
     assert rep.metrics["iff_min_actuator_gain"] == pytest.approx(6.982e7 / 7.5e7, rel=1e-3)
     assert any("incremental gain" in w for w in rep.warnings)
+
+
+def test_iff_sensor_noise_raises_the_error():
+    """--noise reaches the IFF simulation: 1 um RMS sensor noise, passed through the ~3 kHz
+    closed loop (about 1 um x sqrt(3 kHz / 25 kHz) = 0.35 um at the output), dominates the
+    0.1 um noise-free tracking error."""
+    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
+                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
+                                         "actuator_stiffness_n_per_m": 100e6,
+                                         "damping_n_s_per_m": 10.0}}, "plant")
+    ctrl = tune_iff(plant, damping=0.707).controller
+    base = dict(scenarios=("sine",), frequency_hz=200, amplitude=1e-6, hysteresis=0.0)
+    quiet = verify(plant, ctrl, options=VerifyOptions(**base)).report.metrics
+    noisy = verify(plant, ctrl, options=VerifyOptions(**base, noise_rms=1e-6)).report.metrics
+    e0 = quiet["tracking"]["iff+pi"]["sine"]["rms_error_m"]
+    e1 = noisy["tracking"]["iff+pi"]["sine"]["rms_error_m"]
+    assert e1 > 2 * e0
