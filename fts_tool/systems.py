@@ -7,7 +7,7 @@ directly with ``numpy.polyval`` so that any grid, including a pure delay, costs 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,6 +33,7 @@ __all__ = [
     "plant_model_parts",
     "to_control",
     "butterworth",
+    "closed_loop_den",
     "is_hurwitz",
     "relative_degree",
 ]
@@ -172,6 +173,11 @@ def butterworth(order: int, cutoff_rad_s: float) -> Tf:
     return np.ones(1), den_scaled
 
 
+def closed_loop_den(c: Tf, p: Tf) -> NDArray[np.float64]:
+    """Characteristic polynomial D_c D_p + N_c N_p of the unity-feedback loop C P."""
+    return poly_add(poly_mul(c[1], p[1]), poly_mul(c[0], p[0]))
+
+
 def is_hurwitz(poly: ArrayLike) -> bool:
     """All roots strictly in the open left half-plane."""
     p = _trim(poly)
@@ -179,6 +185,3 @@ def is_hurwitz(poly: ArrayLike) -> bool:
         return True
     return bool(np.all(np.roots(p).real < 0))
 
-
-def as_array_dict(values: dict[str, Any]) -> dict[str, Any]:
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in values.items()}

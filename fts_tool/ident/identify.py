@@ -280,12 +280,3 @@ def identify(data: TimeSeries | FrfTable, options: IdentifyOptions | None = None
     plant = Plant(units=opts.units, model=model, frf=frf, force_model=force_model, fit=report)
     return IdentifyResult(plant, est, fit, force_fit)
 
-
-def model_response(plant: Plant, freq_hz: NDArray[np.float64]) -> NDArray[np.complex128]:
-    from ..systems import freq_response
-
-    assert plant.model is not None
-    return freq_response(plant.model.num, plant.model.den, 2 * np.pi * freq_hz,
-                         plant.model.delay_s)
-
-

@@ -17,7 +17,7 @@ structured PI of Eq. 27 cancels.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -34,7 +34,7 @@ from ..artefacts.models import (
     TransferFunctionData,
 )
 from ..errors import InfeasibleError, InputError
-from ..systems import Tf, freq_response, frequency_grid, poly_add, poly_mul
+from ..systems import Tf, closed_loop_den, freq_response, frequency_grid, poly_add, poly_mul
 from ..verify.margins import Margins, bandwidth_hz, loop_margins
 from .discretize import discretize_blocks
 
@@ -47,6 +47,7 @@ __all__ = [
     "beta_for_damping",
     "extra_pole_cardano",
     "damping_loop_poles",
+    "first_mode_damping",
     "max_damping_gain",
     "check_interlacing",
     "force_loop_plant",
@@ -143,7 +144,7 @@ def damping_loop_poles(plant: ForceLoopPlant, gain: float, beta: float) -> NDArr
     return np.roots(damping_loop_poly(plant, gain, beta))
 
 
-def _min_damping(poles: NDArray[np.complex128]) -> float:
+def first_mode_damping(poles: NDArray[np.complex128]) -> float:
     """Damping of the first (lowest-frequency) complex pole pair: the mode IFF is tuned for.
 
     Higher modes keep their zero-pole interlacing and are damped too (Sec. 5.1), but less; the
@@ -166,14 +167,14 @@ def max_damping_gain(plant: ForceLoopPlant, beta: float) -> tuple[float, float]:
     nf, df = plant.force
     wn = math.sqrt(abs(df[-1] / df[0]))  # geometric-mean natural frequency: a scale for K
     grid = wn * np.geomspace(1e-3, 1e3, 241)
-    vals = [_min_damping(damping_loop_poles(plant, k, beta)) for k in grid]
+    vals = [first_mode_damping(damping_loop_poles(plant, k, beta)) for k in grid]
     i = int(np.argmax(vals))
     lo, hi = np.log(grid[max(i - 1, 0)]), np.log(grid[min(i + 1, grid.size - 1)])
-    res = minimize_scalar(lambda lk: -_min_damping(damping_loop_poles(plant, math.exp(lk),
+    res = minimize_scalar(lambda lk: -first_mode_damping(damping_loop_poles(plant, math.exp(lk),
                                                                       beta)),
                           bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
     k = math.exp(float(res.x))
-    return k, _min_damping(damping_loop_poles(plant, k, beta))
+    return k, first_mode_damping(damping_loop_poles(plant, k, beta))
 
 
 def check_interlacing(force: Tf, *, where: str) -> None:
@@ -203,7 +204,6 @@ class IffResult:
     damped: Tf
     loop_margins: Margins
     omega: NDArray[np.float64]
-    integral: dict[str, float] = field(default_factory=dict)
 
     def save_plot(self, path: Any) -> None:
         from ..plots.bode import save_loop_bode
@@ -383,7 +383,7 @@ def tune_iff(
         numerical = {"beta": b_num, "gain": k_num, "damping": z_num}
         if fp.physical is not None and beta_cf is not None:
             oc = oiff_closed_form(fp.physical, beta_cf)
-            z_cf_poles = _min_damping(damping_loop_poles(fp, oc["gain"], beta_cf))
+            z_cf_poles = first_mode_damping(damping_loop_poles(fp, oc["gain"], beta_cf))
             closed.update({"beta": beta_cf, "gain": oc["gain"], "zero_rad_s": oc["zero_rad_s"],
                            "damping_max": oc["damping_max"], "damping_of_poles": z_cf_poles})
             # use the closed form where it is accurate (it is the paper's design), else refine
@@ -394,7 +394,7 @@ def tune_iff(
         else:
             b_used, k_used = b_num, k_num
     poles = damping_loop_poles(fp, k_used, b_used)
-    achieved = _min_damping(poles)
+    achieved = first_mode_damping(poles)
     if np.any(poles.real >= 0):
         raise InfeasibleError("the damping loop is unstable", where="iff")
     real = np.sort(-poles[np.abs(poles.imag) <= 1e-9 * np.abs(poles)].real)
@@ -443,9 +443,7 @@ def tune_iff(
             ph.mass_kg * (ka + b_used))
         integral["stability_bound_gain"] = kt1 * (m_i.gain_margin if np.isfinite(
             m_i.gain_margin) else np.inf)
-    cl_num = poly_mul(ct2[0], damped[0])
-    cl_den = poly_add(poly_mul(ct2[1], damped[1]), cl_num)
-    cl_poles = np.roots(cl_den)
+    cl_poles = np.roots(closed_loop_den(ct2, damped))
     stable = bool(np.all(cl_poles.real < 0))
     cx = cl_poles[np.abs(cl_poles.imag) > 1e-9 * np.abs(cl_poles)]
     dom = float(-cx[np.argmin(np.abs(cx))].real / np.abs(cx[np.argmin(np.abs(cx))])) \
@@ -488,7 +486,7 @@ def tune_iff(
                "discretization": discretization, "beta": beta},
         warnings=warnings,
     )
-    return IffResult(controller, fp, damped, m_pi, omega, integral)
+    return IffResult(controller, fp, damped, m_pi, omega)
 
 
 def _refine_beta(fp: ForceLoopPlant, damping: float, beta_lo: float) -> tuple[float, float,

@@ -19,7 +19,7 @@ Geometry implemented (one consistent reading of Eq. 11 and Fig. 4, see docs/tune
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -39,6 +39,7 @@ from ..errors import InfeasibleError, InputError, SolverError
 from ..systems import (
     Tf,
     butterworth,
+    closed_loop_den,
     freq_response,
     frequency_grid,
     is_hurwitz,
@@ -100,7 +101,6 @@ class PidDesign:
     lines: Lines
     crossover_rad_s: float
     margins: Margins
-    warnings: list[str] = field(default_factory=list)
 
     def save_plot(self, path: Any) -> None:
         """Nyquist figure with the constraint lines l1, l2 (Fig. 4)."""
@@ -339,8 +339,7 @@ def tune_pid(
         margins = loop_margins(loop_fn, fine)
         L_fine = loop_fn(fine)
         if delay == 0.0:
-            cl_den = np.polyadd(np.polymul(c_tf[1], pm_den), np.polymul(c_tf[0], pm_num))
-            stable = is_hurwitz(cl_den)
+            stable = is_hurwitz(closed_loop_den(c_tf, (pm_num, pm_den)))
         else:
             stable = nyquist_unstable_closed_loop_poles(L_fine, fine, origin_poles=1) == 0
         T_fn = lambda w: loop_fn(w) / (1 + loop_fn(w))  # noqa: E731
@@ -438,7 +437,7 @@ def tune_pid(
                             grid_points=int(omega.size)),
         warnings=warnings,
     )
-    return PidDesign(controller, omega, p_resp, lines, wc, margins, warnings)
+    return PidDesign(controller, omega, p_resp, lines, wc, margins)
 
 
 def _finite(x: float | None) -> float | None:

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..artefacts.models import Check, Controller, Plant, Report
 from ..errors import InputError
-from ..systems import Tf, freq_response, frequency_grid, poly_add, poly_mul
+from ..systems import Tf, closed_loop_den, freq_response, frequency_grid, is_hurwitz
 from .hysteresis import BoucWen, calibrate_bouc_wen
 from .margins import Margins, bandwidth_hz, loop_margins, nyquist_unstable_closed_loop_poles
 from .requirements import Requirements, requirements_from_specs
@@ -211,8 +211,8 @@ def _verify_feedback(plant: Plant, c: Controller, req: Requirements, opts: Verif
                               "--open-loop-unstable-poles N")
     stable = z == 0
     if is_model and plant.model is not None and plant.model.delay_s == 0.0:
-        cl = poly_add(poly_mul(C[1], plant.model.den), poly_mul(C[0], plant.model.num))
-        stable_poles = bool(np.all(np.roots(cl).real < 0))
+        stable_poles = is_hurwitz(closed_loop_den(C, (np.asarray(plant.model.num),
+                                                         np.asarray(plant.model.den))))
         if stable_poles != stable:
             warnings.append("Nyquist count and closed-loop poles disagree; trusting the poles")
         stable = stable_poles
@@ -263,8 +263,7 @@ def _verify_feedback(plant: Plant, c: Controller, req: Requirements, opts: Verif
         warnings.append("no parametric plant model: time-domain simulation skipped")
     else:
         assert plant.model is not None
-        tracking, continuous, traces, settings = _simulate_feedback(plant, c, opts, closed,
-                                                                    warnings)
+        tracking, continuous, traces, settings = _simulate_feedback(plant, c, opts, warnings)
     metrics["tracking"] = tracking
     if continuous:
         metrics["continuous"] = continuous
@@ -314,7 +313,7 @@ def _pid_blocks(c: Controller, fs: float) -> dict[str, tuple]:
     return {k: discretize(v, fs) for k, v in blocks.items()}
 
 
-def _simulate_feedback(plant: Plant, c: Controller, opts: VerifyOptions, closed: dict[str, Any],
+def _simulate_feedback(plant: Plant, c: Controller, opts: VerifyOptions,
                        warnings: list[str]) -> tuple[dict, dict, dict, dict]:
     assert plant.model is not None
     fs = c.discrete.sample_rate_hz if c.discrete else opts.sample_rate_hz
@@ -357,7 +356,7 @@ def _simulate_feedback(plant: Plant, c: Controller, opts: VerifyOptions, closed:
             tracking[name][sc_name] = _first(m)
             traces[name][sc_name] = res
         if opts.continuous:
-            continuous.update(_continuous(plant, c, sc, closed))
+            continuous.update(_continuous(plant, c, sc))
     settings = {
         "sample_rate_hz": fs, "scenarios": list(opts.scenarios),
         "frequency_hz": opts.frequency_hz, "amplitude": opts.amplitude,
@@ -370,7 +369,7 @@ def _simulate_feedback(plant: Plant, c: Controller, opts: VerifyOptions, closed:
     return tracking, continuous, traces, settings
 
 
-def _continuous(plant: Plant, c: Controller, sc: Any, closed: dict[str, Any]) -> dict[str, Any]:
+def _continuous(plant: Plant, c: Controller, sc: Any) -> dict[str, Any]:
     """Linear continuous closed loops (no hysteresis; delay by a 5th-order Pade), built as
     state-space interconnections: transfer-function algebra on SI coefficients gives
     high-order polynomials whose realisations are numerically unstable."""
@@ -442,8 +441,7 @@ def _monte_carlo_feedback(plant: Plant, c: Controller, opts: VerifyOptions,
         gms.append(m.gain_margin)
         pms.append(m.phase_margin_deg)
         if delay == 0.0:
-            cl = poly_add(poly_mul(C[1], den), poly_mul(C[0], num))
-            stable.append(bool(np.all(np.roots(cl).real < 0)))
+            stable.append(is_hurwitz(closed_loop_den(C, (num, den))))
         else:
             stable.append(nyquist_unstable_closed_loop_poles(
                 Li, wi, origin_poles=_origin_poles(C[1])) == 0)
@@ -489,7 +487,12 @@ def _monte_carlo_feedback(plant: Plant, c: Controller, opts: VerifyOptions,
 
 def _verify_iff(plant: Plant, c: Controller, req: Requirements, opts: VerifyOptions,
                 where: str) -> VerifyResult:
-    from ..tuning.iff import damped_plant, force_loop_plant
+    from ..tuning.iff import (
+        damped_plant,
+        damping_loop_poles,
+        first_mode_damping,
+        force_loop_plant,
+    )
 
     assert c.iff is not None
     warnings: list[str] = []
@@ -503,15 +506,9 @@ def _verify_iff(plant: Plant, c: Controller, req: Requirements, opts: VerifyOpti
 
     L = loop_fn(w)
     margins = loop_margins(loop_fn, w)
-    cl = poly_add(poly_mul(Ct[1], damped[1]), poly_mul(Ct[0], damped[0]))
-    poles = np.roots(cl)
-    stable = bool(np.all(poles.real < 0))
-    damping_poles = np.roots(poly_add(poly_mul([1.0, 0.0], fp.force[1]) * (
-        fp.force_hf_gain + c.iff.beta), c.iff.gain * poly_add(fp.force[0],
-                                                              c.iff.beta * fp.force[1])))
-    cx = damping_poles[damping_poles.imag > 1e-9 * np.abs(damping_poles)]
-    first = cx[np.argmin(np.abs(cx))] if cx.size else None
-    zeta = float(-first.real / abs(first)) if first is not None else 1.0
+    stable = is_hurwitz(closed_loop_den(Ct, damped))
+    damping_poles = damping_loop_poles(fp, c.iff.gain, c.iff.beta)
+    zeta = first_mode_damping(damping_poles)
     T = L / (1 + L)
     mag = np.abs(T)
     metrics: dict[str, Any] = {
@@ -602,7 +599,12 @@ def _monte_carlo_iff(plant: Plant, c: Controller, opts: VerifyOptions, blk: Any,
                      hyst: BoucWen | None, sat: float | None, fs: float,
                      warnings: list[str]) -> dict[str, Any]:
     from ..artefacts.models import PhysicalParams
-    from ..tuning.iff import damped_plant, physical_transfer_functions
+    from ..tuning.iff import (
+        damped_plant,
+        damping_loop_poles,
+        first_mode_damping,
+        physical_transfer_functions,
+    )
 
     assert c.iff is not None
     if plant.physical is None:
@@ -629,13 +631,8 @@ def _monte_carlo_iff(plant: Plant, c: Controller, opts: VerifyOptions, blk: Any,
         gms.append(m.gain_margin)
         pms.append(m.phase_margin_deg)
         bws.append(bandwidth_hz(Li / (1 + Li), wi))
-        stable.append(bool(np.all(np.roots(poly_add(poly_mul(Ct[1], d[1]),
-                                                    poly_mul(Ct[0], d[0]))).real < 0)))
-        dp = np.roots(poly_add(poly_mul([1.0, 0.0], fp.force[1]) * (fp.force_hf_gain
-                                                                    + c.iff.beta),
-                               c.iff.gain * poly_add(fp.force[0], c.iff.beta * fp.force[1])))
-        cx = dp[dp.imag > 0]
-        zetas.append(float(np.min(-cx.real / np.abs(cx))) if cx.size else 1.0)
+        stable.append(is_hurwitz(closed_loop_den(Ct, d)))
+        zetas.append(first_mode_damping(damping_loop_poles(fp, c.iff.gain, c.iff.beta)))
     sc = make_scenario(opts.scenarios[0], sample_rate_hz=fs, frequency_hz=opts.frequency_hz,
                        amplitude=opts.amplitude, duration_s=opts.duration_s, seed=opts.seed)
     res = _sim_iff(fps[0], fps, sc, c, hyst, sat, opts, fs)

@@ -18,6 +18,14 @@ from fts_tool.verify.simulate import discretize_plant
 from ..conftest import FTS_PLANT
 
 
+def iff_example():
+    """The IFF paper's example system (Sec. 5)."""
+    return parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
+                           "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
+                                        "actuator_stiffness_n_per_m": 100e6,
+                                        "damping_n_s_per_m": 10.0}}, "plant")
+
+
 @pytest.fixture(scope="module")
 def fts():
     plant = parse_artefact(FTS_PLANT, "plant")
@@ -154,10 +162,7 @@ def test_bouc_wen_calibration_and_rate_independence():
 def test_iff_verification_and_table3_mass_variation():
     """IFF example (zeta_d = 0.707, structured PI at PM 60 deg) verified, and the payload-mass
     variation of Table 3 (0.54-1.84 x nominal) as a Monte-Carlo study."""
-    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
-                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
-                                         "actuator_stiffness_n_per_m": 100e6,
-                                         "damping_n_s_per_m": 10.0}}, "plant")
+    plant = iff_example()
     ctrl = tune_iff(plant, damping=0.707).controller
     res = verify(plant, ctrl, options=VerifyOptions(scenarios=("triangle",), frequency_hz=200,
                                                     amplitude=1e-6, monte_carlo=12,
@@ -181,10 +186,7 @@ def test_iff_beta_tolerance_to_actuator_gain():
     loop needs g G_f + beta > 0, i.e. the actuator gain above -beta/G_f(0) = 0.93 for
     zeta_d = 0.707 (closed form: 6.98e7 / (K_a k_f / k) = 6.98e7 / 7.5e7). 12 % hysteresis
     breaks that and verify says so."""
-    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
-                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
-                                         "actuator_stiffness_n_per_m": 100e6,
-                                         "damping_n_s_per_m": 10.0}}, "plant")
+    plant = iff_example()
     ctrl = tune_iff(plant, damping=0.707).controller
     rep = verify(plant, ctrl, options=VerifyOptions(scenarios=("triangle",), frequency_hz=200,
                                                     amplitude=1e-6)).report
@@ -196,10 +198,7 @@ def test_iff_sensor_noise_raises_the_error():
     """--noise reaches the IFF simulation: 1 um RMS sensor noise, passed through the ~3 kHz
     closed loop (about 1 um x sqrt(3 kHz / 25 kHz) = 0.35 um at the output), dominates the
     0.1 um noise-free tracking error."""
-    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "m", "output": "m"},
-                            "physical": {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
-                                         "actuator_stiffness_n_per_m": 100e6,
-                                         "damping_n_s_per_m": 10.0}}, "plant")
+    plant = iff_example()
     ctrl = tune_iff(plant, damping=0.707).controller
     base = dict(scenarios=("sine",), frequency_hz=200, amplitude=1e-6, hysteresis=0.0)
     quiet = verify(plant, ctrl, options=VerifyOptions(**base)).report.metrics
