@@ -101,10 +101,86 @@ def _phase_start(f: NDArray[np.float64], h: NDArray[np.complex128], w: NDArray[n
     return float(taus[i]), float(delays[j])
 
 
+@dataclass(frozen=True)
+class _Problem:
+    """The NLS of Eq. 8 in x = (log |eps|, log f0, log zeta, tau w0, T w0): residual and its
+    exact Jacobian (``w0`` the start's angular frequency, fixed)."""
+
+    f: NDArray[np.float64]
+    h: NDArray[np.complex128]
+    w: NDArray[np.float64]
+    w0: float
+    sign: float
+    estimate_delay: bool
+
+    def unpack(self, x: NDArray[np.float64]) -> tuple[float, float, float, float, float]:
+        return (self.sign * math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), x[3] / self.w0,
+                (x[4] / self.w0) if self.estimate_delay else 0.0)
+
+    def resid(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        m = fts3_response(self.f, *self.unpack(x))
+        d = np.log(m / self.h).real + 1j * np.angle(m / self.h)
+        return np.concatenate([self.w * d.real, self.w * d.imag])
+
+    def jac(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        # d log P / d x, exact: log P = log eps + 2 log w + log e^{-sT} - log(1 + tau s)
+        # - log(s^2 + 2 zeta w s + w^2), w = 2 pi e^{x1}, zeta = e^{x2}, tau, T = x3, x4 / w0
+        _, f0, zeta, tau, _ = self.unpack(x)
+        s = 2j * np.pi * self.f
+        w = 2 * np.pi * f0
+        den = s**2 + 2 * zeta * w * s + w**2
+        cols = [np.ones(s.size, complex), 2 - (2 * zeta * w * s + 2 * w**2) / den,
+                -(2 * zeta * w * s) / den, -(s / self.w0) / (1 + tau * s),
+                -s / self.w0 if self.estimate_delay else np.zeros(s.size, complex)]
+        J = np.column_stack(cols)
+        return np.vstack([self.w[:, None] * J.real, self.w[:, None] * J.imag])
+
+
+def _std(res: object, p: _Problem, warnings: list[str]) -> dict[str, float]:
+    """1-sigma of the parameters from the Jacobian at the optimum, cov = s^2 (J^T J)^-1."""
+    J, fun, x = res.jac, res.fun, res.x  # type: ignore[attr-defined]
+    gain, f0, zeta, _, _ = p.unpack(x)
+    s2 = float(np.sum(fun**2) / max(fun.size - x.size, 1))
+    free = [0, 1, 2, 3] + ([4] if p.estimate_delay else [])
+    try:
+        sd = np.sqrt(np.maximum(np.diag(np.linalg.inv(J[:, free].T @ J[:, free]) * s2), 0))
+    except np.linalg.LinAlgError:
+        sd = np.full(len(free), np.nan)
+        warnings.append("parameter covariance is singular: some parameters are not identifiable "
+                        "from this band")
+    std = {"gain": abs(gain) * sd[0], "f0_hz": f0 * sd[1], "zeta": zeta * sd[2],
+           "tau_s": sd[3] / p.w0}
+    if p.estimate_delay:
+        std["delay_s"] = sd[4] / p.w0
+    return std
+
+
 def fit_fts3(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
              weights: NDArray[np.float64] | None = None, *, estimate_delay: bool = True,
-             max_nfev: int = 2000) -> Fts3Fit:
-    """Fit Eq. 8 (+ delay) to a measured FRF; see the module docstring."""
+             max_nfev: int = 300) -> Fts3Fit:
+    """Fit Eq. 8 (+ delay) to a measured FRF; see the module docstring.
+
+    Parameters
+    ----------
+    freq_hz : (n,) ndarray, Hz
+    h : (n,) ndarray
+        The measured FRF.
+    weights : (n,) ndarray, optional
+        Weights of the log error per line (|H|/sigma; ones when omitted).
+    estimate_delay : bool
+        Fit the pure delay (else it is 0).
+    max_nfev : int
+        At most this many residual evaluations.
+
+    Returns
+    -------
+    Fts3Fit
+
+    Raises
+    ------
+    InputError
+        Fewer than 8 lines, or a band whose magnitude peaks at its edge.
+    """
     from scipy.optimize import least_squares
 
     f = np.asarray(freq_hz, float)
@@ -128,40 +204,20 @@ def fit_fts3(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
     w0 = 2 * np.pi * f0
     lowest = hg[: max(3, int(np.count_nonzero(low)))]
     sign = 1.0 if np.median(np.real(lowest)) >= 0 else -1.0
-
-    def unpack(x: NDArray[np.float64]) -> tuple[float, float, float, float, float]:
-        return (sign * math.exp(x[0]), math.exp(x[1]), math.exp(x[2]), x[3] / w0,
-                (x[4] / w0) if estimate_delay else 0.0)
-
-    def resid(x: NDArray[np.float64]) -> NDArray[np.float64]:
-        m = fts3_response(f, *unpack(x))
-        d = np.log(m / h)
-        d = d.real + 1j * (np.angle(m / h))
-        return np.concatenate([w * d.real, w * d.imag])
-
+    prob = _Problem(f, np.asarray(h, complex), w, w0, sign, estimate_delay)
     x0 = np.array([math.log(gain), math.log(f0), math.log(zeta), tau0 * w0,
                    T0 * w0 if estimate_delay else 0.0])
-    lb = [-np.inf, math.log(f[0]), math.log(1e-5), 0.0, 0.0 if estimate_delay else -1e-12]
-    ub = [np.inf, math.log(f[-1]), math.log(2.0), 1e4, 50.0 if estimate_delay else 1e-12]
+    # the gain within 1e+-20 of its start: a wild trial step must not overflow exp()
+    lb = [x0[0] - 46.0, math.log(f[0]), math.log(1e-5), 0.0, 0.0 if estimate_delay else -1e-12]
+    ub = [x0[0] + 46.0, math.log(f[-1]), math.log(2.0), 1e4, 50.0 if estimate_delay else 1e-12]
     x0 = np.clip(x0, np.array(lb) + 1e-12, np.array(ub) - 1e-12)
-    res = least_squares(resid, x0, bounds=(lb, ub), x_scale="jac", method="trf",
-                        xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
-    gain_, f0_, zeta_, tau_, T_ = unpack(res.x)
-    J = res.jac
-    dof = max(res.fun.size - res.x.size, 1)
-    s2 = float(np.sum(res.fun**2) / dof)
-    free = [0, 1, 2, 3] + ([4] if estimate_delay else [])
-    try:
-        cov = np.linalg.inv(J[:, free].T @ J[:, free]) * s2
-        sd = np.sqrt(np.maximum(np.diag(cov), 0))
-    except np.linalg.LinAlgError:
-        sd = np.full(len(free), np.nan)
-        warnings.append("parameter covariance is singular: some parameters are not identifiable "
-                        "from this band")
-    std = {"gain": abs(gain_) * sd[0], "f0_hz": f0_ * sd[1], "zeta": zeta_ * sd[2],
-           "tau_s": sd[3] / w0}
-    if estimate_delay:
-        std["delay_s"] = sd[4] / w0
+    res = least_squares(prob.resid, x0, jac=prob.jac, bounds=(lb, ub), x_scale="jac",
+                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+    gain_, f0_, zeta_, tau_, T_ = prob.unpack(res.x)
+    std = _std(res, prob, warnings)
+    if res.status == 0:
+        warnings.append(f"the Eq. 8 fit did not converge in {res.nfev} steps: the data are "
+                        "not a single resonance")
     if tau_ == 0.0 or abs(res.x[3]) < 1e-9:
         warnings.append("tau is at its bound 0: the band shows no amplifier pole")
     quality = fit_quality(h, fts3_response(f, gain_, f0_, zeta_, tau_, T_))

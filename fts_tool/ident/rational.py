@@ -165,8 +165,10 @@ def _nls(s: NDArray[np.complex128], hd: NDArray[np.complex128], wl: NDArray[np.f
 
     v0 = np.concatenate([[math.log(abs(k))], zp, pp])
     try:
-        sol = least_squares(resid, v0, jac=jac, method="lm", xtol=1e-12, ftol=1e-12,
-                            max_nfev=4000)
+        # a few hundred Levenberg-Marquardt steps: from the linearised start the optimum is
+        # near, and a run to 1e-12 on noisy data spent thousands of steps for nothing
+        sol = least_squares(resid, v0, jac=jac, method="lm", xtol=1e-10, ftol=1e-10,
+                            max_nfev=300)
     except (ValueError, OverflowError, FloatingPointError, np.linalg.LinAlgError):
         return None  # the NLS left the representable range: keep the linear fit
     before = np.linalg.norm(wl * (k * eval_zpk(zeros, poles, 1.0, s) - hd) / np.abs(hd))

@@ -19,8 +19,8 @@ from numpy.typing import ArrayLike, NDArray
 from .quality import fit_quality
 from .rational import RationalFit, eval_zpk, reflect
 
-__all__ = ["vector_fit", "vf_basis", "block_realisation", "PoleResidue", "start_poles",
-           "residues", "pole_residue_zpk", "conj_pairs_fast"]
+__all__ = ["vector_fit", "vector_fit_multi", "fit_from_poles", "vf_basis", "block_realisation",
+           "PoleResidue", "start_poles", "residues", "pole_residue_zpk", "conj_pairs_fast"]
 
 
 @dataclass(frozen=True)
@@ -115,30 +115,42 @@ def _constraint_basis(poles: NDArray[np.complex128], n_constraints: int, wn: flo
     return np.asarray(vt[n_constraints:].T)
 
 
-def _relocate(s: NDArray[np.complex128], h: NDArray[np.complex128], w: NDArray[np.float64],
+def _relocate(s: NDArray[np.complex128], H: NDArray[np.complex128], W: NDArray[np.float64],
               poles: NDArray[np.complex128], n_const: int) -> NDArray[np.complex128]:
-    """One pole relocation: the zeros of the relaxed sigma function. The residue unknowns
-    are eliminated by a QR factorisation (Deschrijver et al. 2008, fast VF), leaving a small
-    least-squares problem in sigma's coefficients with the relaxation row."""
+    """One pole relocation: the zeros of the relaxed sigma function common to every column
+    of ``H`` (m lines x c responses; ``W`` their weights). Each column's residue unknowns
+    are eliminated by a QR factorisation (Deschrijver et al. 2008, fast VF), leaving one small
+    least-squares problem in sigma's coefficients: the stacked R22 blocks of the columns and
+    the relaxation row."""
+    H = H.reshape(H.shape[0], -1)
+    W = W.reshape(W.shape[0], -1)
     phi = vf_basis(s, poles)
     m, nb = phi.shape
-    A = np.hstack([phi, np.ones((m, n_const)), -h[:, None] * phi, -h[:, None]])
-    A = A * w[:, None]
-    Ar = np.vstack([A.real, A.imag])
-    col = np.linalg.norm(Ar, axis=0)
-    col[col == 0] = 1
-    Ar /= col
     n1 = nb + n_const
-    R = np.asarray(np.linalg.qr(Ar, mode="r"))
-    R22 = R[n1:, n1:]
+    sig = np.hstack([phi, np.ones((m, 1))])  # sigma's basis (and its constant)
+    # one scaling of sigma's unknowns for every column (they are shared)
+    a2 = [-(H[:, j, None] * sig) * W[:, j, None] for j in range(H.shape[1])]
+    col2 = np.sqrt(sum(np.sum(np.abs(a) ** 2, axis=0) for a in a2))
+    col2[col2 == 0] = 1
+    blocks = []
+    for j in range(H.shape[1]):
+        a1 = np.hstack([phi, np.ones((m, n_const))]) * W[:, j, None]
+        A = np.hstack([a1, a2[j] / col2])
+        Ar = np.vstack([A.real, A.imag])
+        col1 = np.linalg.norm(Ar[:, :n1], axis=0)
+        col1[col1 == 0] = 1
+        Ar[:, :n1] /= col1
+        R = np.asarray(np.linalg.qr(Ar, mode="r"))
+        blocks.append(R[n1:, n1:])
+    R22 = np.vstack(blocks)
     # relaxation: Re sum(sigma) = m  (sum of sigma's basis + dt over lines)
-    rel = np.concatenate([np.real(phi.sum(axis=0)), [m]]) / col[n1:]
+    rel = np.concatenate([np.real(phi.sum(axis=0)), [m]]) / col2
     scale = float(np.linalg.norm(R22))
     M = np.vstack([R22, rel * scale / m])
     rhs = np.zeros(M.shape[0])
     rhs[-1] = scale
     sol, *_ = np.linalg.lstsq(M, rhs, rcond=None)
-    sol /= col[n1:]
+    sol /= col2
     ct = sol[:nb]
     dt = sol[-1]
     if abs(dt) < 1e-8:
@@ -203,6 +215,78 @@ def pole_residue_zpk(pr: PoleResidue, s_ref: NDArray[np.complex128]
     return z, k
 
 
+def _relocated_poles(s: NDArray[np.complex128], H: NDArray[np.complex128],
+                     W: NDArray[np.float64], poles: NDArray[np.complex128], n_const: int,
+                     iterations: int) -> NDArray[np.complex128]:
+    """Relocations until the poles move by less than 1e-7 of their size (or ``iterations``)."""
+    for _ in range(iterations):
+        new = _relocate(s, H, W, poles, n_const)
+        converged = new.size == poles.size and bool(
+            np.max(np.abs(new - poles) / np.maximum(np.abs(new), 1e-300)) < 1e-7)
+        poles = new
+        if converged:
+            break
+    return poles
+
+
+def fit_from_poles(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
+                   w: NDArray[np.float64], poles: NDArray[np.complex128], n_zeros: int
+                   ) -> RationalFit:
+    """The weighted least-squares residues of fixed ``poles`` (no relocation) and the model's
+    zero-pole-gain form, with ``n_zeros`` zeros (``len(poles)`` for a constant term)."""
+    f = np.asarray(freq_hz, float)
+    s = 2j * np.pi * f
+    n_p = poles.size
+    is_proper = n_zeros == n_p
+    pr = residues(s, h, w / np.max(w), _sorted_poles(poles), is_proper,
+                  max(n_p - 1 - n_zeros, 0))
+    zeros, k = pole_residue_zpk(pr, s)
+    num = k * np.real(np.poly(zeros)) if zeros.size else np.array([k])
+    den = np.real(np.poly(pr.poles))
+    model = eval_zpk(zeros, pr.poles, k, s)
+    return RationalFit(num, den, 0.0, pr.poles, zeros, fit_quality(h, model), "vector-fitting",
+                       residues=(pr.poles, pr.c, pr.d), gain=k, pole_residue=pr)
+
+
+def vector_fit_multi(freq_hz: NDArray[np.float64], H: NDArray[np.complex128],
+                     W: NDArray[np.float64] | None = None, *, n_poles: int,
+                     n_zeros: int | None = None, iterations: int = 20,
+                     poles0: NDArray[np.complex128] | None = None) -> list[RationalFit]:
+    """Relaxed vector fitting of several responses with common poles (a common-denominator
+    model, as MIMO identification fits every channel of an FRF matrix).
+
+    Parameters
+    ----------
+    freq_hz : (m,) ndarray, Hz
+    H : (m, c) ndarray
+        One response per column (e.g. the channels of an FRF matrix), in their own units.
+    W : (m, c) ndarray, optional
+        Weights 1/sigma per line and column (ones when omitted); each column is normalised
+        by the norm of its weighted response, so that every channel counts alike whatever
+        its units.
+    n_poles, n_zeros : int
+        Poles shared by every column and zeros of each (default ``n_poles - 1``).
+    iterations : int
+        At most this many pole relocations.
+    poles0 : ndarray, optional
+        Starting poles (default: Gustavsen's, spread linearly over the band).
+
+    Returns
+    -------
+    list of RationalFit
+        One per column, all with the same poles.
+    """
+    f = np.asarray(freq_hz, float)
+    s = 2j * np.pi * f
+    H = np.asarray(H, complex).reshape(f.size, -1)
+    W = np.ones(H.shape, float) if W is None else np.asarray(W, float).reshape(H.shape)
+    W = W / np.linalg.norm(W * H, axis=0, keepdims=True)
+    n_z = n_poles - 1 if n_zeros is None else n_zeros
+    poles = _sorted_poles(start_poles(f, n_poles) if poles0 is None else poles0)
+    poles = _relocated_poles(s, H, W, poles, 1 if n_z == n_poles else 0, iterations)
+    return [fit_from_poles(f, H[:, j], W[:, j], poles, n_z) for j in range(H.shape[1])]
+
+
 def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
                weights: NDArray[np.float64] | None = None, *, n_pairs: int | None = None,
                n_poles: int | None = None, n_zeros: int | None = None, iterations: int = 20,
@@ -230,13 +314,7 @@ def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
     w = w / np.max(w)
     poles = _sorted_poles(start_poles(f, n_p, spacing) if poles0 is None else poles0)
     n_const = 1 if is_proper else 0
-    for _ in range(iterations):
-        new = _relocate(s, h, w, poles, n_const)
-        converged = new.size == poles.size and bool(
-            np.max(np.abs(new - poles) / np.maximum(np.abs(new), 1e-300)) < 1e-7)
-        poles = new
-        if converged:
-            break
+    poles = _relocated_poles(s, h, w, poles, n_const, iterations)
     pr = residues(s, h, w, poles, is_proper, max(n_p - 1 - n_z, 0))
     zeros, k = pole_residue_zpk(pr, s)
     num = k * np.real(np.poly(zeros)) if zeros.size else np.array([k])
