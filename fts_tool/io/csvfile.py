@@ -34,6 +34,7 @@ class CsvHeader:
     names: list[str]
     delimiter: str | None
     data_offset: int
+    preamble: tuple[str, ...] = ()
 
 
 def _decode(raw: bytes, where: str, offset: int = 0) -> str:
@@ -44,32 +45,68 @@ def _decode(raw: bytes, where: str, offset: int = 0) -> str:
                          f"{offset + err.start}", where=where) from None
 
 
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|[-+]?(inf|nan)",
+                     re.IGNORECASE)
+MAX_PREAMBLE_LINES = 200  # metadata lines an instrument may write above the header
+
+
+def _split(line: str, delim: str | None) -> list[str]:
+    return [n.strip().strip('"').strip("'") for n in
+            (line.split(delim) if delim else line.split())]
+
+
+def _delimiter(line: str) -> str | None:
+    return next((d for d in _DELIMS if d in line), None)
+
+
+def _is_numeric(line: str) -> bool:
+    fields = _split(line, _delimiter(line))
+    return bool(fields) and all(_NUMBER.fullmatch(f) for f in fields)
+
+
 def read_header(path: str | os.PathLike[str]) -> CsvHeader:
-    """The header row of a CSV file (a regular file; the first line names the columns)."""
+    """The header row of a CSV file (a regular file): the row of column names just above the
+    first row of numbers. Metadata lines an instrument writes above it (its name, a date,
+    channel settings: up to ``MAX_PREAMBLE_LINES``) are kept in ``preamble``."""
     where = os.fspath(path)
     check_input_file(path)
     try:
         with open(path, "rb") as fh:
-            head = fh.read(2 * MAX_LINE_BYTES)
+            head = fh.read(4 * MAX_LINE_BYTES)
     except OSError as err:
         raise InputError(f"cannot read file ({err.strerror})", where=where) from None
     bom = 3 if head.startswith(b"\xef\xbb\xbf") else 0
-    lines = head[bom:].split(b"\n", 2)
-    if len(lines) < 2 and len(head) >= 2 * MAX_LINE_BYTES:
+    raw_lines = head[bom:].split(b"\n")
+    if len(raw_lines) < 2 and len(head) >= 2 * MAX_LINE_BYTES:
         raise InputError(f"expected a header line of at most {MAX_LINE_BYTES} bytes, found a "
                          "longer one (is this a CSV file?)", where=where)
-    header = _decode(lines[0], where).strip("\r")
-    if not header.strip():
+    offsets = np.cumsum([0] + [len(x) + 1 for x in raw_lines]) + bom
+    complete = raw_lines[:-1] if len(raw_lines) > 1 else raw_lines
+    lines = [_decode(x, where, int(o)).strip("\r") for x, o in
+             zip(complete[:MAX_PREAMBLE_LINES + 2], offsets, strict=False)]
+    if not lines or not lines[0].strip() and len([x for x in lines if x.strip()]) == 0:
         raise InputError("expected a header row, found an empty file", where=where)
-    if len(lines) < 2 or not lines[1].strip():
-        raise InputError("expected data rows after the header, found none", where=where)
-    delim = next((d for d in _DELIMS if d in header), None)
-    names = [n.strip().strip('"').strip("'") for n in
-             (header.split(delim) if delim else header.split())]
-    if any(re.fullmatch(r"[-+0-9.eE]+", n) for n in names):
-        raise InputError(f"expected a header row of column names, found {header.strip()!r}",
-                         where=where)
-    return CsvHeader(names, delim, bom + len(lines[0]) + 1)
+    first = next((i for i, x in enumerate(lines) if x.strip() and _is_numeric(x)), None)
+    if first is None:
+        if len(lines) < 2 or not any(x.strip() for x in lines[1:]):
+            raise InputError("expected data rows after the header, found none", where=where)
+        raise InputError("expected a header row of column names above rows of numbers, found "
+                         f"no numeric row in the first {len(lines)} lines", where=where)
+    above = [i for i in range(first) if lines[i].strip() and not lines[i].lstrip()
+             .startswith(("#", "%", "//", "!"))]
+    if not above:
+        raise InputError(f"expected a header row of column names, found "
+                         f"{lines[first].strip()!r}", where=where)
+    k = above[-1]
+    header = lines[k]
+    delim = _delimiter(header)
+    names = _split(header, delim)
+    n_data = len(_split(lines[first], _delimiter(lines[first])))
+    if len(names) != n_data and delim == _delimiter(lines[first]):
+        raise InputError(f"expected the header row {header.strip()!r} to name the {n_data} "
+                         f"fields of the data rows, found {len(names)} names", where=where)
+    return CsvHeader(names, delim, int(offsets[first]),
+                     tuple(lines[i].strip() for i in range(k) if lines[i].strip()))
 
 
 def _blocks(fh: io.BufferedReader, where: str) -> Iterator[tuple[bytes, int]]:

@@ -22,9 +22,20 @@ from ..errors import InputError
 from ..units import si_unit, to_si
 from .columns import ColumnRef, find_column, resolve_unit
 from .csvfile import read_columns, read_header
+from .frf_formats import (
+    FrfMatrix,
+    frf_from_arrays,
+    frf_from_columns,
+    frf_layout,
+    is_frf_header,
+    read_uff58,
+)
+from .multi import MultiSeries, numbered, signal_columns
 
-__all__ = ["TimeSeries", "FrfTable", "read_timeseries", "read_frf_csv", "read_measurement",
-           "read_toml", "csv_text", "MAX_ARRAY_BYTES"]
+__all__ = ["TimeSeries", "FrfTable", "FrfMatrix", "MultiSeries", "read_timeseries",
+           "read_series", "read_frf_csv",
+           "read_frf_arrays", "read_uff", "read_measurement", "read_toml", "csv_text",
+           "MAX_ARRAY_BYTES"]
 
 MAX_ARRAY_BYTES = 2 * 1024**3  # decompressed size bound of .npz / .mat contents
 MAX_TOML_BYTES = 16 * 1024**2
@@ -183,6 +194,13 @@ class _Source:
             return [_numeric(self.arrays[r.name], r.name, self.where) for r in refs]
         return read_columns(self.path, self.header, [r.index for r in refs])
 
+    def preamble_notes(self) -> tuple[str, ...]:
+        """The metadata lines above a CSV header, as notes (at most 5, each cut at 120
+        characters)."""
+        pre = getattr(self, "header", None)
+        lines = pre.preamble if pre is not None else ()
+        return tuple(f"file header line: {x[:120]}" for x in lines[:5])
+
     def stored_fs(self) -> float | None:
         """A sample rate stored as the scalar array ``fs`` of an .npz/.mat file."""
         if self.arrays is None or "fs" not in self.arrays:
@@ -253,62 +271,330 @@ def read_timeseries(path: str | os.PathLike[str], *, time_col: str = "t",
     return TimeSeries(rate, u, y, force, si_unit(units[0]), si_unit(units[1]), tuple(notes))
 
 
+def _npy_pair(paths: list[str | os.PathLike[str]]) -> dict[str, NDArray[Any]]:
+    """The input and output arrays of two .npy files (as 'u' and 'y')."""
+    out = {}
+    for key, p in zip(("u", "y"), paths, strict=True):
+        check_input_file(p, max_bytes=MAX_ARRAY_BYTES)
+        try:
+            out[key] = np.load(p, allow_pickle=False)
+        except Exception as err:  # corrupt files raise many types
+            raise InputError(f"cannot read .npy file ({err.__class__.__name__}: {err})",
+                             where=os.fspath(p)) from None
+    return out
+
+
+def _as_experiments(a: NDArray[Any], name: str, where: str
+                    ) -> tuple[NDArray[np.float64], int | None]:
+    """(experiments, samples, signals) and the period from (N,), (N, n), (N, n, R) or the
+    multi-experiment periodic layout (N, n, R, P)."""
+    arr = np.asarray(a)
+    if arr.dtype.kind not in "iuf" or arr.dtype.kind == "b":
+        raise InputError(f"array {name!r}: expected real numbers, found {arr.dtype}",
+                         where=where)
+    arr = arr.astype(float)
+    if arr.ndim == 1:
+        return arr[None, :, None], None
+    if arr.ndim == 2:
+        return arr[None, :, :], None
+    if arr.ndim == 3:  # (N, n, R): one record per experiment
+        return np.moveaxis(arr, 2, 0), None
+    if arr.ndim == 4:  # (N, n, R, P): periods of N samples after one another
+        n, k, r, p = arr.shape
+        return np.transpose(arr, (2, 3, 0, 1)).reshape(r, p * n, k), n
+    raise InputError(f"array {name!r}: expected 1 to 4 dimensions ((N,), (N, signals), (N, "
+                     f"signals, experiments, periods)), found shape {arr.shape}", where=where)
+
+
+def _multi_from_arrays(arrays: dict[str, NDArray[Any]], where: str, input_col: list[str],
+                       output_col: list[str], fs: float | None, input_unit: str | None,
+                       output_unit: str | None, stored_fs: float | None) -> MultiSeries:
+    for n in (input_col[0], output_col[0]):
+        if n not in arrays:
+            raise InputError(f"missing array {n!r}; arrays found: {', '.join(sorted(arrays))}",
+                             where=where)
+    u, pu = _as_experiments(arrays[input_col[0]], input_col[0], where)
+    y, py = _as_experiments(arrays[output_col[0]], output_col[0], where)
+    if u.shape[:2] != y.shape[:2]:
+        raise InputError(f"expected the input and output arrays with the same experiments and "
+                         f"samples, found {u.shape[:2]} and {y.shape[:2]} "
+                         "(experiments, samples)", where=where)
+    rate = _check_fs(fs, "${fs}") if fs is not None else stored_fs
+    if rate is None:
+        raise InputError("expected the sample rate: an array 'fs' in the file, or ${fs}",
+                         where=where)
+    for a, n in ((u, input_col[0]), (y, output_col[0])):
+        if not np.all(np.isfinite(a)):
+            raise InputError(f"array {n!r}: expected finite numbers", where=where)
+    ku = to_si(1.0, input_unit or "V")
+    ky = to_si(1.0, output_unit or "m")
+    return MultiSeries(rate, u * ku, y * ky, tuple(f"u{i + 1}" for i in range(u.shape[2])),
+                       tuple(f"y{i + 1}" for i in range(y.shape[2])),
+                       si_unit(input_unit or "V"), si_unit(output_unit or "m"), pu or py)
+
+
+def read_series(path: str | os.PathLike[str] | list[str | os.PathLike[str]], *,
+                time_col: str = "t", input_col: list[str] | None = None,
+                output_col: list[str] | None = None, force_col: str | None = None,
+                fs: float | None = None, input_unit: str | None = None,
+                output_unit: str | None = None, force_unit: str | None = None,
+                channel: str | None = None) -> TimeSeries | MultiSeries:
+    """A record of one or several inputs and outputs (:mod:`~fts_tool.io.multi`): one of
+    each is a :class:`TimeSeries`, more a :class:`MultiSeries`.
+
+    ``path`` may be two .npy files (the input and the output arrays). A single input column
+    named among several numbered ones (``u1`` of ``u1, u2, u3``) is refused unless
+    ``channel`` names the channel to take from the FRF matrix of all of them.
+
+    Raises
+    ------
+    InputError
+        Missing or ambiguous columns, inconsistent shapes, or a single channel of a
+        multi-input record asked for without ``channel``.
+    """
+    if isinstance(path, list):
+        if len(path) == 1:
+            path = path[0]
+        else:
+            where = f"{os.fspath(path[0])}, {os.fspath(path[1])}"
+            return _multi_from_arrays(_npy_pair(path), where, input_col or ["u"],
+                                      output_col or ["y"], fs, input_unit, output_unit, None)
+    src = _Source(path)
+    names = src.names
+    if src.arrays is not None:
+        ins, outs = input_col or ["u"], output_col or ["y"]
+        shapes = [np.ndim(src.arrays[n]) for n in (ins[0], outs[0]) if n in src.arrays]
+        if len(ins) == 1 and len(outs) == 1 and (not shapes or max(shapes) == 1):
+            return read_timeseries(path, time_col=time_col, input_col=ins[0],
+                                   output_col=outs[0], force_col=force_col, fs=fs,
+                                   input_unit=input_unit, output_unit=output_unit,
+                                   force_unit=force_unit)
+        if force_col:
+            raise InputError("a force column is read with one input and one output only",
+                             where="${force_col}")
+        return _multi_from_arrays(src.arrays, src.where, ins, outs, fs, input_unit,
+                                  output_unit, src.stored_fs())
+    ins = signal_columns(names, input_col, "u", src.where, "input")
+    outs = signal_columns(names, output_col, "y", src.where, "output")
+    others = [n for n in numbered(names, "u") if n not in ins]
+    if len(ins) == 1 and others and channel is None:
+        raise InputError(f"the file holds the input columns {', '.join(numbered(names, 'u'))}: "
+                         f"a single-input estimate from {ins[0]!r} would take the others' "
+                         "response for noise", where=src.where,
+                         hint="leave out ${input_col} to identify every channel from all "
+                         "inputs, or name one with ${channel}")
+    if channel is not None and len(ins) == 1 and others:
+        ins = numbered(names, "u")
+        outs = outs if len(outs) > 1 or output_col else outs
+    if len(ins) == 1 and len(outs) == 1:
+        return read_timeseries(path, time_col=time_col, input_col=ins[0], output_col=outs[0],
+                               force_col=force_col, fs=fs, input_unit=input_unit,
+                               output_unit=output_unit, force_unit=force_unit)
+    if force_col:
+        raise InputError("a force column is read with one input and one output only",
+                         where="${force_col}")
+    return _multi_from_columns(src, ins, outs, time_col, fs, input_unit, output_unit)
+
+
+def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col: str,
+                        fs: float | None, input_unit: str | None, output_unit: str | None
+                        ) -> MultiSeries:
+    where = src.where
+    notes: list[str] = list(src.preamble_notes())
+    refs_u = [src.find(n) for n in ins]
+    refs_y = [src.find(n) for n in outs]
+
+    def flag(name: str, given: str | None) -> str:
+        return where if given is None else "${" + name + "}"
+
+    units_u = {resolve_unit(r, input_unit, "V", flag("input_unit", input_unit), notes)
+               for r in refs_u}
+    units_y = {resolve_unit(r, output_unit, "m", flag("output_unit", output_unit), notes)
+               for r in refs_y}
+    if len(units_u) > 1 or len(units_y) > 1:
+        raise InputError(f"expected the inputs in one unit and the outputs in one unit, found "
+                         f"{sorted(units_u)} and {sorted(units_y)}", where=where)
+    uu, yu = units_u.pop(), units_y.pop()
+    rate = _check_fs(fs, "${fs}") if fs is not None else None
+    refs = refs_u + refs_y
+    t_ref = None
+    if rate is None:
+        t_ref = src.find(time_col)
+        refs.append(t_ref)
+    cols = src.load(refs)
+    for c, r in zip(cols, refs, strict=True):
+        _finite(c, r.name, where)
+    if t_ref is not None:
+        t_unit = resolve_unit(t_ref, None, "s", where, notes)
+        rate = _fs_from_time(cols.pop() * to_si(1.0, t_unit), where, t_ref.name)
+    assert rate is not None
+    u = np.column_stack(cols[:len(ins)]) * to_si(1.0, uu)
+    y = np.column_stack(cols[len(ins):len(ins) + len(outs)]) * to_si(1.0, yu)
+    if u.shape[0] < 16:
+        raise InputError(f"expected a record of at least 16 samples, found {u.shape[0]}",
+                         where=where)
+    return MultiSeries(rate, u[None], y[None], tuple(ins), tuple(outs), si_unit(uu),
+                       si_unit(yu), None, tuple(notes))
+
+
 def read_frf_csv(path: str | os.PathLike[str], *, input_unit: str | None = None,
                  output_unit: str | None = None) -> FrfTable:
-    """Measured FRF: ``freq_hz`` with ``re``,``im`` or ``mag_db``,``phase_deg``; optional
-    ``coherence`` (in [0, 1]) and ``sigma`` or ``std`` (the standard deviation of H per line,
-    in H's units). H is converted to SI from ``input_unit``/``output_unit`` (default V, m)."""
+    """A measured FRF from a CSV file: a frequency column and real/imaginary parts or
+    magnitude and phase, with an optional coherence (in [0, 1], or percent) and ``sigma``
+    (the standard deviation of H per line, in H's units); the column names' units are used
+    (:mod:`~fts_tool.io.frf_formats`). H is converted to SI from the units its columns name,
+    or ``input_unit``/``output_unit`` (default V, m)."""
     src = _Source(path)
     where, names = src.where, src.names
-    cols = {n: i for i, n in enumerate(names)}
-    if {"re", "im"} <= set(cols):
-        kind = ("re", "im")
-    elif {"mag_db", "phase_deg"} <= set(cols):
-        kind = ("mag_db", "phase_deg")
-    else:
-        raise InputError("expected columns re,im or mag_db,phase_deg beside freq_hz; columns "
-                         f"found: {', '.join(names)}", where=where)
-    extra = [n for n in ("coherence", "sigma", "std") if n in cols]
-    wanted = ["freq_hz", *kind, *extra]
-    data = dict(zip(wanted, src.load([ColumnRef(cols[n], n, None) for n in wanted]),
+    layout = frf_layout(names, where)
+    wanted = sorted({layout.freq, layout.a, layout.b} | {i for i in (layout.coherence,
+                                                                     layout.sigma)
+                                                         if i is not None})
+    cols = dict(zip(wanted, src.load([ColumnRef(i, names[i], None) for i in wanted]),
                     strict=True))
-    for n, a in data.items():
-        _finite(a, n, where)
-    f = data["freq_hz"]
-    if np.any(np.diff(f) <= 0) or f[0] <= 0:
-        raise InputError("column 'freq_hz': expected positive, strictly increasing values",
-                         where=where)
-    if kind == ("re", "im"):
-        h = data["re"] + 1j * data["im"]
-    else:
-        h = 10 ** (data["mag_db"] / 20) * np.exp(1j * np.radians(data["phase_deg"]))
-    coh = data.get("coherence")
+    for i, a in cols.items():
+        _finite(a, names[i], where)
+    f, h, coh, sigma, inp, out, notes = frf_from_columns(layout, cols, where,
+                                                         input_unit=input_unit,
+                                                         output_unit=output_unit)
+    return _frf_table(f, h, coh, sigma, inp, out, where, f"column {names[layout.freq]!r}",
+                      list(src.preamble_notes()) + notes)
+
+
+def _frf_table(f: NDArray[np.float64], h: NDArray[np.complex128],
+               coh: NDArray[np.float64] | None, sigma: NDArray[np.float64] | None, inp: str,
+               out: str, where: str, fname: str, notes: list[str]) -> FrfTable:
+    _check_freq(f, where, fname)
+    if not np.all(np.isfinite(h)):
+        raise InputError("expected a finite response on every line", where=where)
     if coh is not None and np.any((coh < 0) | (coh > 1)):
         i = int(np.flatnonzero((coh < 0) | (coh > 1))[0])
-        raise InputError(f"column 'coherence': expected values in [0, 1], found {coh[i]} at "
-                         f"row {i + 1}", where=where)
-    sigma = data.get("sigma", data.get("std"))
+        raise InputError(f"coherence: expected values in [0, 1], found {coh[i]} at row "
+                         f"{i + 1}", where=where)
     if sigma is not None and np.any(sigma <= 0):
-        raise InputError("column 'sigma': expected positive standard deviations",
-                         where=where)
-    k = to_si(1.0, output_unit or "m") / to_si(1.0, input_unit or "V")
-    return FrfTable(f, np.asarray(h * k, dtype=complex), coh, si_unit(input_unit or "V"),
-                    si_unit(output_unit or "m"), None if sigma is None else sigma * k)
+        raise InputError("sigma: expected positive standard deviations", where=where)
+    return FrfTable(f, h, coh, inp, out, sigma, tuple(notes))
 
 
-def read_measurement(path: str | os.PathLike[str], *, time_col: str = "t",
-                     input_col: str = "u", output_col: str = "y", force_col: str | None = None,
+def _check_freq(f: NDArray[np.float64], where: str, fname: str) -> None:
+    if f.size < 2:
+        raise InputError(f"expected at least 2 frequency lines, found {f.size}", where=where)
+    if not np.all(np.isfinite(f)):
+        raise InputError(f"{fname}: expected finite frequencies", where=where)
+    if np.any(np.diff(f) <= 0) or f[0] <= 0:
+        bad = int(np.flatnonzero(np.diff(f) <= 0)[0]) + 2 if np.any(np.diff(f) <= 0) else 1
+        raise InputError(f"{fname}: expected positive, strictly increasing frequencies, found "
+                         f"{f[bad - 1]:g} Hz at row {bad}", where=where)
+
+
+def read_frf_arrays(path: str | os.PathLike[str], *, input_unit: str | None = None,
+                    output_unit: str | None = None) -> FrfTable | FrfMatrix | None:
+    """A measured FRF from the arrays of an .npz/.mat file (or None when they hold none):
+    one channel as :class:`FrfTable`, several as :class:`FrfMatrix`."""
+    src = _Source(path)
+    assert src.arrays is not None
+    found = frf_from_arrays(src.arrays, src.where)
+    if found is None:
+        return None
+    f, h, coh, notes = found
+    inp, out, k = si_unit(input_unit or "V"), si_unit(output_unit or "m"), \
+        to_si(1.0, output_unit or "m") / to_si(1.0, input_unit or "V")
+    if h.ndim == 1:
+        return _frf_table(f, h * k, coh, None, inp, out, src.where, "frequency", notes)
+    n_out, n_in = h.shape[1], h.shape[2]
+    if n_out == n_in == 1:
+        return _frf_table(f, h[:, 0, 0] * k, None if coh is None else coh[:, 0, 0], None, inp,
+                          out, src.where, "frequency", notes)
+    _check_freq(f, src.where, "frequency")
+    return FrfMatrix(f, h * k, coh, tuple(f"u{i + 1}" for i in range(n_in)),
+                     tuple(f"y{o + 1}" for o in range(n_out)), inp, out, tuple(notes))
+
+
+def read_uff(path: str | os.PathLike[str], *, input_unit: str | None = None,
+             output_unit: str | None = None) -> FrfTable | FrfMatrix:
+    """FRF records of a universal file (dataset 58): one channel as :class:`FrfTable`,
+    several as :class:`FrfMatrix` (outputs and inputs named by node and direction)."""
+    check_input_file(path)
+    where = os.fspath(path)
+    f, frfs, cohs, units, notes = read_uff58(path)
+    out_u = output_unit or (units[0] if units else "m")
+    in_u = input_unit or (units[1] if units else "V")
+    if units and not (output_unit or input_unit):
+        notes.append(f"units taken from the records: {units[0]}/{units[1]}")
+    k = to_si(1.0, out_u) / to_si(1.0, in_u)
+    inp, out = si_unit(in_u), si_unit(out_u)
+    if len(frfs) == 1:
+        (key, h), = frfs.items()
+        return _frf_table(f, h * k, cohs.get(key), None, inp, out, where, "frequency", notes)
+    outs = tuple(dict.fromkeys(o for o, _ in frfs))
+    ins = tuple(dict.fromkeys(i for _, i in frfs))
+    H = np.full((f.size, len(outs), len(ins)), np.nan + 0j)
+    C = np.full(H.shape, np.nan) if cohs else None
+    for (o, i), h in frfs.items():
+        H[:, outs.index(o), ins.index(i)] = h * k
+        if C is not None and (o, i) in cohs:
+            C[:, outs.index(o), ins.index(i)] = cohs[(o, i)]
+    _check_freq(f, where, "frequency")
+    return FrfMatrix(f, H, C, ins, outs, inp, out, tuple(notes))
+
+
+def read_measurement(path: str | os.PathLike[str] | list[str | os.PathLike[str]], *,
+                     time_col: str = "t", input_col: str | list[str] | None = None,
+                     output_col: str | list[str] | None = None, force_col: str | None = None,
                      fs: float | None = None, input_unit: str | None = None,
-                     output_unit: str | None = None, force_unit: str | None = None
-                     ) -> TimeSeries | FrfTable:
-    """A measurement in SI units: a measured FRF when the CSV header has ``freq_hz``, else a
-    time series (see :func:`read_timeseries` and :func:`read_frf_csv`)."""
-    if Path(path).suffix.lower() not in (".npz", ".mat"):
-        if "freq_hz" in read_header(path).names:
-            return read_frf_csv(path, input_unit=input_unit, output_unit=output_unit)
-    return read_timeseries(path, time_col=time_col, input_col=input_col, output_col=output_col,
-                           force_col=force_col, fs=fs, input_unit=input_unit,
-                           output_unit=output_unit, force_unit=force_unit)
+                     output_unit: str | None = None, force_unit: str | None = None,
+                     channel: str | None = None
+                     ) -> TimeSeries | MultiSeries | FrfTable | FrfMatrix:
+    """A measurement in SI units: a measured FRF (a CSV whose header names a frequency and a
+    response, an .npz/.mat with a frequency array, a universal file ``.uff``/``.unv``), else a
+    record of one or several inputs and outputs (see :func:`read_series`,
+    :func:`read_frf_csv`, :func:`read_frf_arrays` and :func:`read_uff`).
+
+    Parameters
+    ----------
+    path : path or list of two paths
+        The file, or an input and an output .npy file.
+    time_col, force_col : str
+        Column names.
+    input_col, output_col : str or list of str, optional
+        The input and output columns (default: ``u``/``y`` or ``u1``, ``u2`` ...).
+    fs : float, optional, Hz
+        The sample rate when there is no time column (or array ``fs``).
+    input_unit, output_unit, force_unit : str, optional
+        Units of the values (default: from the column names, else V, m, N).
+    channel : str, optional
+        ``OUT,IN``: the channel a single-channel run takes from multi-input data.
+
+    Returns
+    -------
+    TimeSeries, MultiSeries, FrfTable or FrfMatrix
+
+    Raises
+    ------
+    InputError
+        A file that cannot be read as any of these (one line naming what was expected and
+        what was found).
+    """
+    ins = [input_col] if isinstance(input_col, str) else input_col
+    outs = [output_col] if isinstance(output_col, str) else output_col
+    if not isinstance(path, list) or len(path) == 1:
+        one = path[0] if isinstance(path, list) else path
+        suffix = Path(one).suffix.lower()
+        if suffix in (".uff", ".unv"):
+            return read_uff(one, input_unit=input_unit, output_unit=output_unit)
+        if suffix in (".npz", ".mat"):
+            frf = read_frf_arrays(one, input_unit=input_unit, output_unit=output_unit)
+            if frf is not None:
+                return frf
+        elif suffix != ".npy" and is_frf_header(read_header(one).names):
+            return read_frf_csv(one, input_unit=input_unit, output_unit=output_unit)
+        elif suffix == ".npy":
+            raise InputError("a .npy file holds one array: give the input and the output "
+                             "array files (two paths), or an .npz with arrays 'u' and 'y'",
+                             where=os.fspath(one))
+    return read_series(path, time_col=time_col, input_col=ins, output_col=outs,
+                       force_col=force_col, fs=fs, input_unit=input_unit,
+                       output_unit=output_unit, force_unit=force_unit, channel=channel)
 
 
 def csv_text(names: list[str], data: NDArray[np.float64]) -> str:

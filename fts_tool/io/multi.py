@@ -1,0 +1,105 @@
+"""Multi-input / multi-output records, and which columns of a file are inputs and outputs.
+
+A CSV's inputs are its column ``u`` or, without one, its columns ``u1``, ``u2`` ... (``u_1``,
+``u 1``; units in the name as usual), and its outputs ``y`` or ``y1``, ``y2`` ...; or the
+columns named explicitly. An .npz/.mat file's inputs and outputs are its arrays ``u`` and
+``y``: shape (N,) for one signal, (N, signals) for several, or the layout of multi-experiment
+periodic measurements (the CubeSpec mirror's): (N, signals, experiments, periods), N samples
+per period. A record of several inputs is a :class:`MultiSeries`: one experiment per row of
+its (experiments, samples, signals) arrays.
+
+A single input named out of several that are excited together would take the others'
+response for noise; such a run is refused unless the channel is named (then the FRF matrix
+is estimated from every input and the channel taken from it).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import InputError
+from .columns import split_unit
+
+__all__ = ["MultiSeries", "signal_columns", "numbered", "parse_channel"]
+
+
+@dataclass(frozen=True)
+class MultiSeries:
+    """Sampled records of several inputs and/or outputs, SI units.
+
+    ``u`` is (experiments, samples, inputs), ``y`` (experiments, samples, outputs); every
+    experiment has the same length. ``period_samples`` is the excitation's period when the
+    file says it (the multi-experiment layout), else None (detected from the data).
+    """
+
+    fs: float
+    u: NDArray[np.float64]
+    y: NDArray[np.float64]
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    input_unit: str = "V"
+    output_unit: str = "m"
+    period_samples: int | None = None
+    notes: tuple[str, ...] = field(default=())
+
+
+def numbered(names: list[str], letter: str) -> list[str]:
+    """The columns named ``<letter><n>`` (``u1``, ``u_2``, ``u 3``; a unit after the name
+    allowed), in the order of n."""
+    pat = re.compile(rf"^{letter}[ _-]?(\d+)$", re.IGNORECASE)
+    hits = []
+    for n in names:
+        m = pat.match(split_unit(n)[0])
+        if m:
+            hits.append((int(m.group(1)), n))
+    return [n for _, n in sorted(hits)]
+
+
+def signal_columns(names: list[str], asked: list[str] | None, letter: str, where: str,
+                   what: str) -> list[str]:
+    """The columns of the inputs (``letter`` "u") or outputs ("y"): those ``asked`` for,
+    else ``u``, else ``u1``, ``u2`` ..., else the one column named ``u_<something>``.
+
+    Raises
+    ------
+    InputError
+        None found (listing the columns there are).
+    """
+    if asked:
+        return asked
+    bases = {split_unit(n)[0]: n for n in names}
+    if letter in bases:
+        return [bases[letter]]
+    many = numbered(names, letter)
+    if many:
+        return many
+    prefixed = [n for n in names if re.match(rf"^{letter}[ _]\w", n, re.IGNORECASE)]
+    if len(prefixed) == 1:
+        return prefixed
+    raise InputError(f"missing {what} column {letter!r} (or {letter}1, {letter}2 ...); columns "
+                     f"found: {', '.join(names)}", where=where,
+                     hint=f"name it with ${{{'input_col' if letter == 'u' else 'output_col'}}}")
+
+
+def parse_channel(text: str, outputs: tuple[str, ...], inputs: tuple[str, ...],
+                  where: str = "${channel}") -> tuple[int, int]:
+    """(output index, input index) of a channel written ``OUT,IN``: names (``y2,u1``) or
+    1-based numbers (``2,1``)."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2 or not all(parts):
+        raise InputError(f"expected a channel as OUTPUT,INPUT (e.g. 'y1,u2' or '1,2'), found "
+                         f"{text!r}", where=where)
+
+    def index(p: str, names: tuple[str, ...], what: str) -> int:
+        if p in names:
+            return names.index(p)
+        if p.isdigit() and 1 <= int(p) <= len(names):
+            return int(p) - 1
+        raise InputError(f"no {what} {p!r}; the {what}s are {', '.join(names)} (or 1 to "
+                         f"{len(names)})", where=where)
+
+    return index(parts[0], outputs, "output"), index(parts[1], inputs, "input")
