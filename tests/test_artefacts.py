@@ -184,7 +184,7 @@ def test_save_and_load(tmp_path: Path):
     model = parse_artefact(FTS_PLANT, "plant")
     save_artefact(model, tmp_path / "p.json")
     assert load_artefact(tmp_path / "p.json", "plant") == model
-    assert json.loads((tmp_path / "p.json").read_text())["schema"] == "fts.plant/2"
+    assert json.loads((tmp_path / "p.json").read_text())["schema"] == "fts.plant/3"
 
 
 def test_controller_v1_is_upgraded_on_reading():

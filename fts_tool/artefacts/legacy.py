@@ -15,7 +15,7 @@ from collections.abc import Callable
 from typing import Any
 
 __all__ = ["UPGRADES", "upgrade_controller_v1", "upgrade_controller_v2", "upgrade_report_v1",
-           "upgrade_report_v2", "upgrade_plant_v1"]
+           "upgrade_report_v2", "upgrade_plant_v1", "upgrade_plant_v2"]
 
 _PID_SPECS = ("gain_margin", "phase_margin_deg", "crossover_hz", "derivative_pole_rad_s",
               "dob_cutoff_hz", "ff_cutoff_hz", "sample_rate_hz", "grid_points", "design_on",
@@ -122,6 +122,15 @@ def upgrade_plant_v1(data: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def upgrade_plant_v2(data: dict[str, Any]) -> dict[str, Any]:
+    """``fts.plant/2`` -> ``fts.plant/3``: version 3 adds optional records only (the
+    identification's structure scan, weighting, estimator and flags, and ``channels`` of a
+    multi-channel plant), so a version-2 file keeps its meaning."""
+    d = copy.deepcopy(data)
+    d["schema"] = "fts.plant/3"
+    return d
+
+
 # (kind, version) -> upgrade to the next version
 UPGRADES: dict[tuple[str, int], Callable[[dict[str, Any]], dict[str, Any]]] = {
     ("controller", 1): upgrade_controller_v1,
@@ -129,4 +138,5 @@ UPGRADES: dict[tuple[str, int], Callable[[dict[str, Any]], dict[str, Any]]] = {
     ("report", 1): upgrade_report_v1,
     ("report", 2): upgrade_report_v2,
     ("plant", 1): upgrade_plant_v1,
+    ("plant", 2): upgrade_plant_v2,
 }

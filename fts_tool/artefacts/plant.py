@@ -1,4 +1,4 @@
-"""The plant artefact ``fts.plant/2``: a parametric model and/or a measured FRF.
+"""The plant artefact ``fts.plant/3``: a parametric model and/or a measured FRF.
 
 Units are SI; the signal units are declared in ``units`` (e.g. V -> m) and a field whose name
 ends in ``_hz``, ``_s``, ``_kg`` or ``_n_per_m`` is in that unit.
@@ -7,7 +7,10 @@ Version 2 adds the zero-pole-gain form of a rational model (``model.zpk``: what 
 evaluation uses when present; the polynomials of an identified model of order 20-40 span 70
 decades and are kept for information only) and the identification record (``fit``: the lines
 screened out, the order scan, the validation error, the modes with their standard deviations).
-``fts.plant/1`` files load unchanged (:func:`~fts_tool.artefacts.legacy.upgrade_plant_v1`).
+Version 3 adds the identification's structure scan, weighting, estimator and flags
+(``fit``), and ``channels``: the models of a multi-input/multi-output plant, one per
+(output, input) pair, with common poles when identified together. ``fts.plant/1`` and
+``fts.plant/2`` files load unchanged (:mod:`~fts_tool.artefacts.legacy`).
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from .base import Artefact, Frozen
 
 __all__ = ["SignalUnits", "TransferFunctionData", "Fts3Params", "fts3_coefficients", "ZpkData",
            "PlantModel", "FrfData", "ScreenedLines", "OrderScanRow", "ModeEstimate", "FitReport",
-           "PhysicalParams", "Plant"]
+           "PhysicalParams", "Plant", "StructureRow", "Estimator", "PlantChannel"]
 
 
 class SignalUnits(Frozen):
@@ -270,12 +273,38 @@ class ScreenedLines(Frozen):
 
 
 class OrderScanRow(Frozen):
-    """One order tried by the automatic order choice."""
+    """One order tried by the automatic order choice: its NRMSE on the lines it was fitted
+    to and on the held-out lines, both unweighted."""
 
     poles: int
     zeros: int
     fit_nrmse: float
     validation_nrmse: float
+    delay_s: float = Field(default=0.0, ge=0)
+
+
+class StructureRow(Frozen):
+    """One model structure and weighting tried by identify's default, with its held-out
+    (unweighted) NRMSE and parameter count."""
+
+    structure: Literal["fts3", "rational"]
+    weighting: Literal["none", "relative", "coherence", "variance"]
+    poles: int
+    zeros: int
+    delay_s: float = Field(ge=0)
+    parameters: int
+    validation_nrmse: float
+    chosen: bool = False
+
+
+class Estimator(Frozen):
+    """How the FRF was estimated from a time series (or that it was read as measured)."""
+
+    method: Literal["periodic", "one-period", "sweep-ratio", "h1-welch", "measured-frf",
+                    "mimo-periodic", "mimo-h1-welch"]
+    resolution_hz: float = Field(gt=0, description="the estimate's line spacing")
+    averages: int = Field(ge=1, description="periods, Welch segments or merged lines")
+    description: str = ""
 
 
 class ModeEstimate(Frozen):
@@ -314,6 +343,16 @@ class FitReport(Frozen):
     model_mag_std_db: list[float] | None = Field(default=None, description="1-sigma of the "
                                                  "model magnitude at each frf line, dB")
     notes: list[str] = Field(default_factory=list)
+    structure_scan: list[StructureRow] = Field(default_factory=list)
+    weighting: Literal["none", "relative", "coherence", "variance"] | None = Field(
+        default=None, description="the weighting of the fit written")
+    estimator: Estimator | None = None
+    validation_noise_nrmse: float | None = Field(default=None, description="the held-out "
+                                                 "NRMSE the data's own noise accounts for")
+    max_validation_error: float | None = Field(default=None, gt=0, description="the limit "
+                                               "on validation_nrmse the model was held to")
+    flags: list[str] = Field(default_factory=list, description="why the model is not "
+                             "validated (empty: it is)")
 
 
 class PhysicalParams(Frozen):
@@ -325,16 +364,37 @@ class PhysicalParams(Frozen):
     damping_n_s_per_m: float = Field(ge=0)
 
 
-class Plant(Artefact):
-    """``fts.plant/2``: a plant model and/or a measured FRF."""
+class PlantChannel(Frozen):
+    """One (output, input) channel of a multi-channel plant: its model, measured FRF and
+    identification record, in the units of that output and input."""
 
-    schema_: Literal["fts.plant/2"] = Field("fts.plant/2", alias="schema")
+    output: str = Field(description="the output's name (e.g. its column)")
+    input: str = Field(description="the input's name")
+    units: SignalUnits = Field(default_factory=SignalUnits)
+    model: PlantModel | None = None
+    frf: FrfData | None = None
+    fit: FitReport | None = None
+
+    @model_validator(mode="after")
+    def _something(self) -> PlantChannel:
+        if self.model is None and self.frf is None:
+            raise ValueError("expected a 'model' or an 'frf' in the channel, found neither")
+        return self
+
+
+class Plant(Artefact):
+    """``fts.plant/3``: a plant model and/or a measured FRF; or, with ``channels``, the
+    channels of a multi-input/multi-output plant (one of which a design takes)."""
+
+    schema_: Literal["fts.plant/3"] = Field("fts.plant/3", alias="schema")
     units: SignalUnits = Field(default_factory=SignalUnits)
     model: PlantModel | None = None
     frf: FrfData | None = None
     force_model: PlantModel | None = None
     physical: PhysicalParams | None = None
     fit: FitReport | None = None
+    channels: list[PlantChannel] = Field(default_factory=list, description="a multi-channel "
+                                         "plant's channels (then 'model' and 'frf' are unset)")
 
     @model_validator(mode="before")
     @classmethod
@@ -349,6 +409,16 @@ class Plant(Artefact):
 
     @model_validator(mode="after")
     def _something(self) -> Plant:
+        if self.channels:
+            if self.model is not None or self.frf is not None or self.physical is not None \
+                    or self.force_model is not None:
+                raise ValueError("a plant with 'channels' keeps its models there: expected no "
+                                 "'model', 'frf', 'force_model' or 'physical' beside them")
+            pairs = [(c.output, c.input) for c in self.channels]
+            if len(set(pairs)) != len(pairs):
+                raise ValueError("expected each (output, input) channel once, found a "
+                                 "repeated one")
+            return self
         if self.model is None and self.frf is None and self.physical is None:
             raise ValueError("expected at least one of 'model', 'frf' or 'physical', found none")
         if self.physical is not None:

@@ -15,7 +15,7 @@ __all__ = ["SCHEMAS", "readable_versions"]
 # kind -> (current version, model); older versions are read through legacy.UPGRADES
 SCHEMAS: dict[str, tuple[int, type[BaseModel]]] = {
     "mechanism": (1, Mechanism),
-    "plant": (2, Plant),
+    "plant": (3, Plant),
     "controller": (3, Controller),
     "report": (3, Report),
 }

@@ -274,6 +274,12 @@ def figure_format(target: Target) -> str:
     return Path(target.given).suffix.lstrip(".").lower() or "png"
 
 
+def flag_names(command: Callable[..., Any]) -> dict[str, str]:
+    """``command``'s parameter names and their long flags: how a library that stores texts
+    naming its parameters names them for this command's user."""
+    return dict(_flag_names(command)[0])
+
+
 def with_flags(text: str, command: Callable[..., Any]) -> str:
     """A library message for the terminal: its ``${name}`` tokens as ``command``'s flags, on
     one line."""

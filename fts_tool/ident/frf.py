@@ -33,7 +33,8 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 
-__all__ = ["FrfEstimate", "estimate_frf", "detect_period", "mimo_periodic_frf", "is_sweep",
+__all__ = ["FrfEstimate", "estimate_frf", "without_hold", "detect_period", "mimo_periodic_frf",
+           "is_sweep",
            "PERIOD_SEARCH_SAMPLES", "MAX_SWEEP_LINES", "EXCITED_DB", "CLUSTER_GAP_DB",
            "is_one_period", "sweep_band"]
 
@@ -56,6 +57,36 @@ class FrfEstimate:
     n_averages: int
     period_samples: int | None = None
     screened: list[tuple[str, NDArray[np.float64]]] | None = None  # (reason, lines dropped)
+    resolution_hz: float | None = None  # the estimate's DFT line spacing
+    skipped_periods: int = 0  # leading periods left out (a transient)
+    description: str = ""  # what was done, in words (for the record)
+
+
+def without_hold(est: FrfEstimate, fs: float) -> FrfEstimate:
+    """The estimate with a zero-order hold taken out (the response of the plant alone).
+
+    A DAQ holds each input sample for one period T, so the sampled record relates its samples
+    through the plant times the hold, e^{-j pi f T} sinc(f T): a half sample of delay and a
+    droop of the magnitude (1.6 % at fs/10, 36 % at fs/2.1) that no pure delay describes. A
+    model fitted with the hold in its data spends poles, zeros (right-half-plane pairs for
+    the half sample) or a wrong delay on it, and a sampled loop that applies its own hold
+    would count it twice. H is divided by the hold on every line and its noise by the droop
+    (the hold's first image, at fs - f, is below the droop by the plant's roll-off and
+    left); identify adds the half sample back to the model's delay as ``hold_delay_s``."""
+    from dataclasses import replace as _replace
+
+    g = np.sinc(est.freq_hz / fs) * np.exp(-1j * np.pi * est.freq_hz / fs)
+    if est.h.ndim == 2:  # the first output only: a second one (a collocated force) has a
+        # feed-through that the hold does not delay, and stays as measured
+        g2 = np.ones(est.h.shape, complex)
+        g2[:, 0] = g
+    else:
+        g2 = g
+    var = None if est.variance is None else est.variance / (np.abs(g2) ** 2)
+    text = (est.description + f"; the zero-order hold taken out (half a sample, "
+            f"{0.5e6 / fs:.4g} us, and a droop of {100 * (1 - float(np.abs(g).min())):.2g} % "
+            f"at {est.freq_hz[-1]:.5g} Hz)")
+    return _replace(est, h=est.h / g2, variance=var, description=text)
 
 
 def detect_period(u: NDArray[np.float64], *, min_periods: int = 2,
@@ -97,7 +128,7 @@ def detect_period(u: NDArray[np.float64], *, min_periods: int = 2,
 
 def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
                  fmin: float | None = None, fmax: float | None = None,
-                 period_samples: int | None = None, skip_periods: int = 0,
+                 period_samples: int | None = None, skip_periods: int | None = None,
                  periodic: bool | None = None, nperseg: int | None = None) -> FrfEstimate:
     """FRF of y (one or more output columns) to u.
 
@@ -110,8 +141,9 @@ def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
         Band kept in the estimate.
     period_samples : int, optional
         Period of a periodic excitation; detected when ``periodic`` is None or True.
-    skip_periods : int
-        Leading (transient) periods dropped.
+    skip_periods : int, optional
+        Leading (transient) periods dropped; default: those whose output departs from the
+        later periods' steady state (at most 2).
     """
     y2 = y[:, None] if y.ndim == 1 else y
     n = u.size
@@ -164,7 +196,9 @@ def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
                        None if est.coherence is None else cut(est.coherence),
                        None if est.variance is None else cut(est.variance),
                        est.method, est.n_averages, est.period_samples,
-                       [(why, lines) for why, lines in screened if lines.size])
+                       [(why, lines) for why, lines in screened if lines.size],
+                       resolution_hz=est.resolution_hz, description=est.description,
+                       skipped_periods=est.skipped_periods)
 
 
 def _segment_spectra(u: NDArray[np.float64], y: NDArray[np.float64], nperseg: int,
@@ -212,9 +246,11 @@ def _welch(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
     with np.errstate(divide="ignore", invalid="ignore"):
         var = (1 - coh) / (2 * n_avg * np.maximum(coh, 1e-12)) * np.abs(h) ** 2
     ok = puu > _EXCITED**2 * np.max(puu)
+    text = (f"H1 = S_uy/S_uu, Welch: {n_avg} Hann segments of {nperseg} samples (50 % "
+            f"overlap), {fs / nperseg:.4g} Hz lines; noise from the coherence")
     return FrfEstimate(f[ok], h[ok], coh[ok], var[ok], "h1-welch", n_avg,
                        screened=[(f"input power {EXCITED_DB:g} dB or more below the largest",
-                                  f[~ok])])
+                                  f[~ok])], resolution_hz=fs / nperseg, description=text)
 
 
 def is_sweep(u: NDArray[np.float64], parts: int = 16) -> bool:
@@ -292,11 +328,15 @@ def _sweep(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
         # full-record ratio ripples from line to line, and merging averages that ripple out
         var = np.column_stack([difference_variance(h[:, j]) for j in range(h.shape[1])])
     coh = np.abs(h) ** 2 / (np.abs(h) ** 2 + var)  # the SNR coherence |H|^2/(|H|^2 + sigma^2)
+    text = (f"single sweep ({lo:.4g}-{hi:.4g} Hz): full-record ratio Y/U, {fs / u.size:.4g} Hz "
+            "lines" + (f" merged in groups of {g}" if g > 1 else "")
+            + "; noise from the lines' fourth differences")
     return FrfEstimate(fk, h, coh, var, "sweep-ratio" + (f" ({g}-line groups)" if g > 1 else ""),
                        g, screened=[(f"input {EXCITED_DB:g} dB or more below the sweep's "
                                      "largest line", f[band & ~strong]),
                                     (f"outside the band the sweep ran through ({lo:.4g}-"
-                                     f"{hi:.4g} Hz)", f[strong & ~ok])])
+                                     f"{hi:.4g} Hz)", f[strong & ~ok])],
+                       resolution_hz=g * fs / u.size, description=text)
 
 
 def sweep_band(u: NDArray[np.float64], fs: float, parts: int = 64) -> tuple[float, float]:
@@ -316,16 +356,42 @@ def sweep_band(u: NDArray[np.float64], fs: float, parts: int = 64) -> tuple[floa
             min(float(peak_at[live].max()) + 2 * fs / m, fs / 2))
 
 
-def _periodic(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, p: int, skip: int
-              ) -> FrfEstimate:
-    n_per = u.size // p - skip
-    if n_per < 1:
-        raise InputError(f"the record holds {u.size // p} period(s) of {p} samples; "
+def _transient_periods(U: NDArray[np.complex128], Y: NDArray[np.complex128],
+                       lines: NDArray[np.bool_]) -> int:
+    """Leading periods (at most 2) whose output departs from the steady state of the later
+    ones by more than 4x what their spread predicts: the transient of the plant's response,
+    which an FRF from whole periods must leave out."""
+    n_per = U.shape[0]
+    skip = 0
+    while skip < 2 and n_per - skip >= 4:
+        rest = Y[:, skip + 1:, :][:, :, lines]
+        mean = rest.mean(axis=1)
+        var = np.sum(np.abs(rest - mean[:, None, :]) ** 2, axis=1) / (rest.shape[1] - 1)
+        expected = float(np.sum(var)) * (1 + 1 / rest.shape[1])
+        d = float(np.sum(np.abs(Y[:, skip, lines] - mean) ** 2))
+        if not d > 4 * expected:
+            break
+        skip += 1
+    return skip
+
+
+def _periodic(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, p: int,
+              skip: int | None) -> FrfEstimate:
+    total = u.size // p
+    if skip is not None and total - skip < 1:
+        raise InputError(f"the record holds {total} period(s) of {p} samples; "
                          f"cannot skip {skip}", where="${skip_periods}")
-    start = skip * p
-    U = np.fft.rfft(u[start:start + n_per * p].reshape(n_per, p), axis=1)
-    Y = np.fft.rfft(y[start:start + n_per * p].T.reshape(y.shape[1], n_per, p), axis=2)
+    U = np.fft.rfft(u[:total * p].reshape(total, p), axis=1)
+    Y = np.fft.rfft(y[:total * p].T.reshape(y.shape[1], total, p), axis=2)
     f = np.fft.rfftfreq(p, 1 / fs)
+    strong = np.abs(U.mean(axis=0)) >= _EXCITED * np.max(np.abs(U.mean(axis=0))[1:],
+                                                         initial=0.0)
+    strong[0] = False
+    auto = skip is None
+    if skip is None:
+        skip = _transient_periods(U, Y, strong)
+    U, Y = U[skip:], Y[:, skip:]
+    n_per = total - skip
     um = U.mean(axis=0)
     # excited lines: well above the noise floor of a measured input (a multisine's lines are
     # within a few dB of each other; unexcited lines carry only noise)
@@ -335,15 +401,28 @@ def _periodic(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, p: int,
     dropped = f[~excited][1:]
     screened = [(f"not excited (input {EXCITED_DB:g} dB or more below the largest line)",
                  dropped)]
-    if n_per == 1:
-        # one period gives no noise estimate to weight the lines with, so lines whose input
-        # forms a separate cluster well below the multisine's designed level (its harmonic
-        # distortion and noise, e.g. of a measured input) are not excited lines either
-        low = _below_the_excited_cluster(np.abs(um), excited)
-        if np.any(low):
-            screened.append((f"input a separate cluster {CLUSTER_GAP_DB:g} dB or more below "
-                             "the excited lines (one period: no noise estimate)", f[low]))
-            excited &= ~low
+    if n_per >= 2:
+        # a measured input carries noise on every line: a line is excited where the input's
+        # periodic part stands 20 dB above the noise of its mean over the periods
+        u_var = np.sum(np.abs(U - um) ** 2, axis=0) / (n_per - 1) / n_per
+        noisy = excited & (np.abs(um) ** 2 < 100 * u_var)
+        if np.any(noisy):
+            screened.append(("input's periodic part less than 20 dB above its noise (a "
+                             "measured input's noise, not excitation)", f[noisy]))
+            excited &= ~noisy
+    # lines whose input forms a separate cluster well below the multisine's designed level
+    # are a measured input's harmonic distortion and noise, not its excitation: periodic
+    # with the period (a current loop's reaction to cogging, an amplifier's distortion) they
+    # pass the noise test above, yet the output there answers more than the input measured
+    low = _below_the_excited_cluster(np.abs(um), excited)
+    if np.any(low):
+        screened.append((f"input a separate cluster {CLUSTER_GAP_DB:g} dB or more below "
+                         "the excited lines (the measured input's distortion, not its "
+                         "excitation)", f[low]))
+        excited &= ~low
+    if not np.any(excited):
+        raise InputError("no line of the periodic input stands above its noise",
+                         where="${data}")
     ym = Y[:, :, excited].mean(axis=1)  # (outputs, excited lines)
     um_e = um[excited]
     h = (ym / um_e).T
@@ -355,7 +434,16 @@ def _periodic(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, p: int,
         if n_per < 8:
             var = np.column_stack([_running(var[:, j], 4, "mean") for j in range(var.shape[1])])
     coh = None
-    return FrfEstimate(f[excited], h, coh, var, "periodic", n_per, p, screened=screened)
+    if n_per == 1:
+        text = (f"one period of {p} samples: exact DFT ratio Y/U at the {np.count_nonzero(excited)}"
+                f" excited lines, {fs / p:.4g} Hz apart; no noise estimate")
+    else:
+        text = (f"{n_per} periods of {p} samples" + (f" (first {skip} skipped" + (
+            ": a transient" if auto else "") + ")" if skip else "")
+                + f": exact DFT ratios at the {np.count_nonzero(excited)} excited lines "
+                f"({fs / p:.4g} Hz spacing); noise from the spread between periods")
+    return FrfEstimate(f[excited], h, coh, var, "periodic", n_per, p, screened=screened,
+                       resolution_hz=fs / p, description=text, skipped_periods=skip)
 
 
 def is_one_period(u: NDArray[np.float64], *, floor_db: float = 80.0,

@@ -13,12 +13,14 @@ and the artefact, whose quality figures are recomputed from its own stored model
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..artefacts import (
+    Estimator,
     FitReport,
     FrfData,
     Fts3Params,
@@ -28,26 +30,39 @@ from ..artefacts import (
     PlantModel,
     ScreenedLines,
     SignalUnits,
+    StructureRow,
     ZpkData,
 )
-from ..errors import InputError
-from ..io import FrfTable, TimeSeries
+from ..errors import InputError, render_names
+from ..io import FrfMatrix, FrfTable, MultiSeries, TimeSeries
 from ..notices import records_warnings
 from ..progress import Progress
 from ..systems import model_tf
+from .auto import (
+    STRUCTURES,
+    WEIGHTINGS,
+    Candidate,
+    choose,
+    fts3_candidate,
+    rational_candidate,
+    weights,
+)
 from .force import fit_force_numerator
-from .frf import FrfEstimate, estimate_frf
-from .fts3 import Fts3Fit, fit_fts3
-from .measure import nonlinearity_excess_db
-from .quality import fit_quality, line_sigma, line_weights, weighted_nrmse
+from .frf import FrfEstimate, estimate_frf, without_hold
+from .fts3 import Fts3Fit
+from .measure import DISTORTION_EXCESS_DB, DISTORTION_LEVEL_DB, nonlinear_distortion_db
+from .multichannel import channel_table, identify_channels
+from .quality import fit_quality, line_sigma, line_weights, score_nrmse
 from .rational import RationalFit
 from .screen import isolated_outliers
-from .select import DELAY_MARGIN, MAX_POLES, FitLines, RationalOptions, fit_rational_model
+from .select import MAX_POLES, FitLines, RationalOptions
 from .uncertainty import rational_uncertainty
 
-__all__ = ["IdentifyOptions", "IdentifyResult", "identify", "MODELS", "GAIN_PLAUSIBLE"]
+__all__ = ["IdentifyOptions", "IdentifyResult", "identify", "MODELS", "GAIN_PLAUSIBLE",
+           "MAX_VALIDATION_ERROR"]
 
-MODELS = ("fts3", "rational")
+MODELS = STRUCTURES
+MAX_VALIDATION_ERROR = 0.15  # held-out NRMSE above which the model is flagged (exit 1)
 # |gain| above which a volts-to-metres plant is implausible (1 cm/V: piezo stages give um/V)
 GAIN_PLAUSIBLE = {("V", "m"): 1e-2}
 
@@ -56,11 +71,25 @@ GAIN_PLAUSIBLE = {("V", "m"): 1e-2}
 class IdentifyOptions:
     """Model structure, band, periodic-data and order settings of :func:`identify`.
 
+    ``model``: ``auto`` (default: the structure chosen by held-out validation among Eq. 8
+    and rational models), ``fts3`` or ``rational``; ``weighting``: ``auto`` (chosen by
+    validation), ``none``, ``coherence`` or ``variance``; ``max_validation_error``: the
+    held-out NRMSE above which the model is flagged as not validated (``fit.flags``);
     ``max_order`` bounds the automatic order scan (poles; default the package maximum);
-    ``progress(stage, done, total)`` is called as the work advances (the CLI's bar).
+    ``progress(stage, done, total)`` is called as the work advances (the CLI's bar);
+    ``hold``: how a time series' input reached the plant: ``zoh`` (default: held for a sample
+    by a DAQ's DAC; the hold's droop sinc(f/fs) is taken out of the estimate and its half
+    sample is ``model.hold_delay_s``) or ``none`` (the input was measured as it acted);
+    ``channel`` (``OUT,IN``, names or 1-based numbers) takes one channel of multi-input data
+    (its FRF matrix estimated from every input) as a single-channel plant;
+    ``names`` maps parameter names to the names the caller uses for them in the texts the
+    artefact stores (the CLI gives its flags; default the Python names).
     """
 
-    model: str = "fts3"
+    model: str = "auto"
+    weighting: str = "auto"
+    hold: str = "zoh"
+    max_validation_error: float = MAX_VALIDATION_ERROR
     n_poles: int | None = None
     n_zeros: int | None = None
     order_auto: bool = False
@@ -68,18 +97,21 @@ class IdentifyOptions:
     fmin: float | None = None
     fmax: float | None = None
     period_samples: int | None = None
-    skip_periods: int = 0
+    skip_periods: int | None = None
     max_order: int | None = None
     progress: Progress | None = field(default=None, compare=False)
+    channel: str | None = None
+    names: Mapping[str, str] | None = field(default=None, compare=False)
 
 
 @dataclass(frozen=True)
 class IdentifyResult:
-    """The plant artefact, the FRF estimate it was fitted to and the fit itself."""
+    """The plant artefact, the FRF estimate it was fitted to and the fit itself (both None
+    for a multi-channel plant, whose channels carry their own)."""
 
     artefact: Plant
-    estimate: FrfEstimate
-    fit: Fts3Fit | RationalFit
+    estimate: FrfEstimate | None
+    fit: Fts3Fit | RationalFit | None
 
 
 @dataclass(frozen=True)
@@ -91,14 +123,23 @@ class _Lines:
     screened: list[tuple[str, NDArray[np.float64]]]
     force: tuple[NDArray[np.complex128], NDArray[np.float64] | None,
                  NDArray[np.float64] | None] | None
+    sigma_source: str | None = None  # "variance" or "coherence": where sigma comes from
 
-    def fit_lines(self) -> FitLines:
-        w = np.ones(self.h.size) if self.sigma is None else 1.0 / self.sigma
-        return FitLines(self.est.freq_hz, self.h, w / np.max(w))
+    def fit_lines(self, sigma: NDArray[np.float64] | None = None, relative: bool = False
+                  ) -> FitLines:
+        return FitLines(self.est.freq_hz, self.h, weights(self.h, sigma, relative))
 
 
 def _column(a: NDArray | None, j: int) -> NDArray | None:
     return None if a is None else a[:, j]
+
+
+def _source(est: FrfEstimate) -> str | None:
+    """Where an estimate's noise comes from: the coherence of Welch averaging, or a noise
+    variance (the spread between periods, the sweep's differences)."""
+    if est.variance is None:
+        return "coherence" if est.coherence is not None else None
+    return "coherence" if est.method == "h1-welch" else "variance"
 
 
 def _series_lines(data: TimeSeries, opts: IdentifyOptions) -> _Lines:
@@ -112,13 +153,16 @@ def _series_lines(data: TimeSeries, opts: IdentifyOptions) -> _Lines:
                              f"{nyquist:g} Hz, found {f:g} Hz", where="${" + name + "}")
     est = estimate_frf(data.u, y, data.fs, fmin=opts.fmin, fmax=opts.fmax,
                        period_samples=opts.period_samples, skip_periods=opts.skip_periods)
+    if opts.hold == "zoh":
+        est = without_hold(est, data.fs)
     screened = list(est.screened or [])
+    src = _source(est)
     if data.force is None:
         sig = line_sigma(est.h, est.coherence, est.variance, est.n_averages)
-        return _Lines(est, est.h, est.coherence, sig, screened, None)
+        return _Lines(est, est.h, est.coherence, sig, screened, None, src)
     h, coh, var = est.h[:, 0], _column(est.coherence, 0), _column(est.variance, 0)
     return _Lines(est, h, coh, line_sigma(h, coh, var, est.n_averages), screened,
-                  (est.h[:, 1], _column(est.coherence, 1), _column(est.variance, 1)))
+                  (est.h[:, 1], _column(est.coherence, 1), _column(est.variance, 1)), src)
 
 
 def _table_lines(data: FrfTable, opts: IdentifyOptions) -> _Lines:
@@ -140,8 +184,14 @@ def _table_lines(data: FrfTable, opts: IdentifyOptions) -> _Lines:
     good = ~bad
     coh = data.coherence[keep][good] if data.coherence is not None else None
     sig_col = data.sigma[keep][good] if data.sigma is not None else None
-    est = FrfEstimate(f[good], h[good], coh, None, "measured-frf", 1)
-    return _Lines(est, est.h, coh, line_sigma(est.h, coh, None, 1, sig_col), screened, None)
+    est = FrfEstimate(f[good], h[good], coh, None, "measured-frf", 1,
+                      resolution_hz=float(np.median(np.diff(f))) if f.size > 1 else None,
+                      description=f"measured FRF: {int(np.count_nonzero(good))} lines read"
+                      + (", with coherence" if coh is not None else "")
+                      + (", with sigma" if sig_col is not None else ""))
+    src = "variance" if sig_col is not None else ("coherence" if coh is not None else None)
+    return _Lines(est, est.h, coh, line_sigma(est.h, coh, None, 1, sig_col), screened, None,
+                  src)
 
 
 def _lines(data: TimeSeries | FrfTable, opts: IdentifyOptions) -> _Lines:
@@ -170,7 +220,7 @@ def _without(ln: _Lines, drop: NDArray[np.bool_], reason: str) -> _Lines:
     force = None if ln.force is None else (ln.force[0][keep], cut(ln.force[1]),
                                            cut(ln.force[2]))
     return _Lines(new_est, ln.h[keep], cut(ln.coherence), cut(ln.sigma),
-                  [*ln.screened, (reason, est.freq_hz[drop])], force)
+                  [*ln.screened, (reason, est.freq_hz[drop])], force, ln.sigma_source)
 
 
 def _fts3_warnings(fit: Fts3Fit, ln: _Lines, data: TimeSeries | FrfTable) -> list[str]:
@@ -180,6 +230,9 @@ def _fts3_warnings(fit: Fts3Fit, ln: _Lines, data: TimeSeries | FrfTable) -> lis
     if coh is not None and coh[max(i0 - 2, 0):i0 + 3].min() < 0.9:
         out.append(f"low coherence ({coh[max(i0 - 2, 0):i0 + 3].min():.2f}) at the "
                    f"resonance {fit.f0_hz:.1f} Hz: zeta is poorly determined")
+    if fit.zeta <= 1.01e-5 or fit.zeta >= 1.99:
+        out.append(f"zeta {fit.zeta:.3g} is at its bound: Eq. 8's single resonance does not "
+                   "describe these data")
     if isinstance(data, TimeSeries) and ln.est.method == "h1-welch":
         df = f[1] - f[0]
         half_power = 2 * fit.zeta * fit.f0_hz
@@ -190,45 +243,6 @@ def _fts3_warnings(fit: Fts3Fit, ln: _Lines, data: TimeSeries | FrfTable) -> lis
     return out
 
 
-def _fts3_delay(d: FitLines, wl: NDArray[np.float64], val: FitLines | None
-                ) -> tuple[bool, str]:
-    """Fit with and without the delay on the fitting lines; keep it if the validation error
-    falls by DELAY_MARGIN."""
-    if val is None:
-        if d.f.size < 16:
-            return True, "delay kept (too few lines to validate it)"
-        tr, va = slice(0, None, 2), slice(1, None, 2)
-        fit_d, fit_wl, val = d.take(tr), wl[tr], d.take(va)
-    else:
-        fit_d, fit_wl = d, wl
-    with_d = fit_fts3(fit_d.f, fit_d.h, fit_wl, estimate_delay=True, max_nfev=200)
-    without = fit_fts3(fit_d.f, fit_d.h, fit_wl, estimate_delay=False, max_nfev=200)
-    v1 = weighted_nrmse(val.h, with_d.response(val.f), val.w)
-    v0 = weighted_nrmse(val.h, without.response(val.f), val.w)
-    keep = with_d.delay_s > 0 and v1 < (1 - DELAY_MARGIN) * v0
-    return keep, (f"delay {with_d.delay_s * 1e6:.4g} us lowers the validation error from "
-                  f"{100 * v0:.3g} % to {100 * v1:.3g} %: "
-                  + ("kept" if keep else f"not kept (needs a {100 * DELAY_MARGIN:g} % gain)"))
-
-
-def _fit_fts3_model(ln: _Lines, data: TimeSeries | FrfTable, opts: IdentifyOptions,
-                    val: _Lines | None) -> tuple[Fts3Fit, PlantModel, dict[str, float],
-                                                 list[str], list[str]]:
-    f, h = ln.est.freq_hz, ln.h
-    wl = line_weights(h, ln.coherence, None) if ln.sigma is None else np.abs(h) / ln.sigma
-    notes: list[str] = []
-    estimate = opts.estimate_delay
-    if estimate:
-        vl = val.fit_lines() if val is not None else None
-        estimate, note = _fts3_delay(ln.fit_lines(), wl, vl)
-        notes.append(note)
-    fit = fit_fts3(f, h, wl, estimate_delay=estimate)
-    params = Fts3Params(gain=fit.gain, f0_hz=fit.f0_hz, zeta=fit.zeta, tau_s=fit.tau_s)
-    model = PlantModel(structure="fts3", params=params, delay_s=fit.delay_s)
-    std = {k: float(v) for k, v in fit.std.items() if np.isfinite(v)}
-    return fit, model, std, _fts3_warnings(fit, ln, data), notes
-
-
 def _zpk_model(fit: RationalFit) -> PlantModel:
     z, p = fit.zeros, fit.poles
     zpk = ZpkData(zeros_re=z.real.tolist(), zeros_im=z.imag.tolist(), poles_re=p.real.tolist(),
@@ -236,20 +250,9 @@ def _zpk_model(fit: RationalFit) -> PlantModel:
     return PlantModel(structure="rational", zpk=zpk, delay_s=fit.delay_s)
 
 
-def _fit_rational(ln: _Lines, opts: IdentifyOptions, val: _Lines | None
-                  ) -> tuple[RationalFit, PlantModel]:
-    d = ln.fit_lines()
-    vl = val.fit_lines() if val is not None else None
-    rfit = fit_rational_model(d, RationalOptions(
-        n_poles=opts.n_poles, n_zeros=opts.n_zeros, order_auto=opts.order_auto,
-        estimate_delay=opts.estimate_delay, max_poles=opts.max_order,
-        progress=opts.progress), vl)
-    model = _zpk_model(rfit)
-    unc = rational_uncertainty(d.f, d.h, d.w, model_tf(model).response_hz(d.f), rfit.zeros,
-                               rfit.poles)
-    if unc is not None:
-        rfit.modes, rfit.mag_std_db = unc.modes, unc.mag_std_db
-    return rfit, model
+def _fts3_model(fit: Fts3Fit) -> PlantModel:
+    params = Fts3Params(gain=fit.gain, f0_hz=fit.f0_hz, zeta=fit.zeta, tau_s=fit.tau_s)
+    return PlantModel(structure="fts3", params=params, delay_s=fit.delay_s)
 
 
 MAX_ORDER = MAX_POLES
@@ -262,6 +265,14 @@ def _validate(opts: IdentifyOptions) -> None:
     checks = [
         (opts.model in MODELS, "model",
          f"unknown model {opts.model!r}; expected one of: {', '.join(MODELS)}"),
+        (opts.hold in ("zoh", "none"), "hold",
+         f"unknown hold {opts.hold!r}; expected zoh or none"),
+        (opts.weighting in WEIGHTINGS, "weighting",
+         f"unknown weighting {opts.weighting!r}; expected one of: {', '.join(WEIGHTINGS)}"),
+        (isinstance(opts.max_validation_error, int | float)
+         and 0 < opts.max_validation_error < math.inf, "max_validation_error",
+         f"expected a positive, finite held-out error limit, found "
+         f"{opts.max_validation_error}"),
         (fin(opts.fmin), "fmin", f"expected a non-negative, finite band start, found "
          f"{opts.fmin} Hz"),
         (fin(opts.fmax) and (opts.fmax is None or opts.fmax > 0), "fmax",
@@ -270,7 +281,7 @@ def _validate(opts: IdentifyOptions) -> None:
          f"expected the band start below its end, found {opts.fmin} and {opts.fmax} Hz"),
         (opts.period_samples is None or 2 <= opts.period_samples <= 10**9, "period_samples",
          f"expected a period of 2 to 1e9 samples, found {opts.period_samples}"),
-        (0 <= opts.skip_periods <= 10**6, "skip_periods",
+        (opts.skip_periods is None or 0 <= opts.skip_periods <= 10**6, "skip_periods",
          f"expected 0 or more periods to skip, found {opts.skip_periods}"),
         (opts.n_poles is None or 1 <= opts.n_poles <= MAX_POLES, "n_poles",
          f"expected 1 to {MAX_POLES} poles, found {opts.n_poles}"),
@@ -294,24 +305,34 @@ def _plausibility(data: TimeSeries | FrfTable, ln: _Lines) -> list[str]:
         return []
     return [f"the plant's low-frequency gain is {g:.3g} {data.output_unit}/{data.input_unit}, "
             f"implausible for a piezo stage (above {limit:g}): is the output in um? give "
-            "${output_unit}"]
+            "the output unit (${output_unit})"]
 
 
-def _nonlinearity(data: TimeSeries | FrfTable, model: PlantModel, f: NDArray[np.float64],
-                  one_period: bool = False) -> list[str]:
+def _nonlinearity(data: TimeSeries | FrfTable, model: PlantModel, ln: _Lines,
+                  opts: IdentifyOptions) -> list[str]:
     if not isinstance(data, TimeSeries) or data.force is not None:
         return []
-    # the delay fitted to sampled data includes the ZOH's half sample; the check simulates
-    # through the ZOH, so it applies the rest
-    tf = model_tf(model)
-    tf = tf.with_delay(tf.delay_s - model.hold_delay_s)
-    excess = nonlinearity_excess_db(data.u, data.y, data.fs, tf, float(f[0]), float(f[-1]),
-                                    one_period=one_period)
-    if excess is None or excess <= 10:
+    f = ln.est.freq_hz
+    period = ln.est.period_samples
+    if period is None and ln.est.method != "h1-welch" and not ln.est.method.startswith("sweep"):
         return []
-    return [f"the residual of the linear model is {excess:.0f} dB above the noise floor inside "
-            "the band: the plant responds nonlinearly (e.g. piezo hysteresis); the model is the "
-            "best linear approximation, whose gain is lower than the small-signal gain"]
+    found = nonlinear_distortion_db(data.u, data.y, data.fs, model_tf(model), float(f[0]),
+                                    float(f[-1]), period=period,
+                                    skip_periods=ln.est.skipped_periods,
+                                    sweep=ln.est.method.startswith("sweep"),
+                                    hold_s=model.hold_delay_s)
+    if found is None:
+        return []
+    excess, level = found
+    if excess <= DISTORTION_EXCESS_DB or level <= DISTORTION_LEVEL_DB:
+        return []
+    where = ("at the in-band lines the excitation leaves out" if period is not None
+             else "at the sweep's harmonics" if ln.est.method.startswith("sweep")
+             else "above the excited band, where its harmonics fall")
+    return [f"the output holds distortion {where}, {excess:.0f} dB above the noise and "
+            f"{level:.0f} dB below the response: the plant responds nonlinearly (e.g. piezo "
+            "hysteresis); the model is the best linear approximation, whose gain is lower "
+            "than the small-signal gain"]
 
 
 def _screened(ln: _Lines) -> list[ScreenedLines]:
@@ -320,24 +341,145 @@ def _screened(ln: _Lines) -> list[ScreenedLines]:
             for why, lines in ln.screened if lines.size]
 
 
-def _report(ln: _Lines, fit: Fts3Fit | RationalFit, model: PlantModel, param_std: dict[str, float],
-            method: str, warnings: list[str], notes: list[str], val: _Lines | None
-            ) -> FitReport:
+def _weightings(ln: _Lines, asked: str) -> list[tuple[str, NDArray[np.float64] | None]]:
+    """The weightings to try: (name, sigma) pairs."""
+    if asked in ("none", "relative"):
+        return [(asked, None)]
+    if asked == "auto":
+        out: list[tuple[str, NDArray[np.float64] | None]] = [("relative", None)]
+        if ln.sigma is not None and ln.sigma_source is not None:
+            out.append((ln.sigma_source, ln.sigma))
+        return out
+    if asked == "coherence":
+        if ln.coherence is None:
+            raise InputError("the data carry no coherence to weight by (expected a measured "
+                             "FRF with a coherence column, or a noise-excited record)",
+                             where="${weighting}", hint="weight by relative or variance")
+        sig = line_sigma(ln.h, ln.coherence, None, ln.est.n_averages)
+        return [("coherence", sig)]
+    if ln.sigma_source != "variance":
+        raise InputError("the data carry no noise variance to weight by (expected several "
+                         "periods of a periodic excitation, a single sweep, or a measured FRF "
+                         "with a sigma column)", where="${weighting}",
+                         hint="weight by relative or coherence")
+    return [("variance", ln.sigma)]
+
+
+def _candidates(ln: _Lines, val: _Lines | None, opts: IdentifyOptions,
+                explicit_fts3: bool) -> tuple[list[Candidate], list[str]]:
+    """Every structure the options allow, with every weighting they allow."""
+    out: list[Candidate] = []
+    notes: list[str] = []
+    ropts = RationalOptions(n_poles=opts.n_poles, n_zeros=opts.n_zeros,
+                            order_auto=opts.order_auto or opts.n_poles is None,
+                            estimate_delay=opts.estimate_delay, max_poles=opts.max_order,
+                            progress=opts.progress)
+    weightings = _weightings(ln, opts.weighting)
+    for name, sigma in weightings:
+        d = ln.fit_lines(sigma, relative=name == "relative")
+        vd = val.fit_lines(None) if val is not None else None
+        if opts.model in ("auto", "rational"):
+            prog = opts.progress
+            if prog is not None and len(weightings) > 1:  # a stage per weighting
+                def prog(stage: str, done: int, total: int, _n: str = name,
+                         _p: Progress = opts.progress) -> None:  # type: ignore[assignment]
+                    _p(f"{stage} ({_n} weighting)", done, total)
+            out.append(rational_candidate(d, name, vd, replace(ropts, progress=prog)))
+        if opts.model in ("auto", "fts3"):
+            beat = min((c.holdout for c in out), default=None) if not explicit_fts3 else None
+            try:
+                if d.f.size < 16 and vd is None:
+                    raise InputError(f"{d.f.size} lines are too few to hold out half of "
+                                     "them", where="${data}")
+                out.append(fts3_candidate(d, name, vd, opts.estimate_delay, beat))
+            except InputError as err:
+                if explicit_fts3:
+                    raise
+                notes.append(f"fts3 (Eq. 8) not fitted with {name} weighting: {err.message}")
+    return out, notes
+
+
+def _model_of(c: Candidate, ln: _Lines) -> tuple[PlantModel, dict[str, float], list[str],
+                                                  list[str]]:
+    """The chosen candidate's model, parameter std, warnings and notes."""
+    if isinstance(c.fit, RationalFit):
+        model = _zpk_model(c.fit)
+        noise = c.weighting in ("coherence", "variance")
+        d = ln.fit_lines(ln.sigma if noise else None, relative=c.weighting == "relative")
+        unc = rational_uncertainty(d.f, d.h, d.w, model_tf(model).response_hz(d.f),
+                                   c.fit.zeros, c.fit.poles)
+        if unc is not None:
+            c.fit.modes, c.fit.mag_std_db = unc.modes, unc.mag_std_db
+        return model, {}, list(c.fit.warnings), list(c.fit.notes)
+    std = {k: float(v) for k, v in c.fit.std.items() if np.isfinite(v)}
+    return _fts3_model(c.fit), std, [], list(c.notes)
+
+
+def _why(chosen: Candidate, cands: list[Candidate]) -> str:
+    others = "; ".join(f"{c.label}, {c.weighting} weighting: {100 * c.holdout:.3g} %"
+                       for c in cands if c is not chosen)
+    return (f"model chosen by held-out NRMSE (unweighted): {chosen.label}, {chosen.weighting} "
+            f"weighting: {100 * chosen.holdout:.3g} %, {chosen.params} parameters"
+            + (f" (also tried: {others})" if others else ""))
+
+
+def _noise_floor(val: _Lines | None, ln: _Lines) -> float | None:
+    """The held-out NRMSE a perfect model would have: the held-out lines' own noise."""
+    src = val if val is not None else ln
+    if src.sigma is None or src.sigma_source is None:
+        return None
+    sig = src.sigma if val is not None else src.sigma[1::2]
+    h = src.h if val is not None else src.h[1::2]
+    return float(np.linalg.norm(sig) / np.linalg.norm(h))
+
+
+def _flags(held: float | None, limit: float, floor: float | None, c: Candidate) -> list[str]:
+    if held is not None and held <= limit:
+        return []
+    if held is None:
+        return ["the model could not be validated (too few lines to hold any out); give a "
+                "validation record (${validate})"]
+    msg = (f"the held-out NRMSE {100 * held:.3g} % exceeds the limit {100 * limit:.3g} % "
+           "(${max_validation_error}): the model is not validated by these data")
+    if floor is not None and floor > 0.5 * held:
+        msg += (f"; the data's own noise accounts for {100 * floor:.3g} %: average more "
+                "(more periods, a longer record) or measure at a higher level")
+    else:
+        msg += ("; try: a band with only excited lines (${fmin}/${fmax}), a higher order "
+                "(${max_order}), a validation record (${validate}), and look at the Bode plot "
+                "(${plot})")
+    return [msg]
+def _estimator(ln: _Lines) -> Estimator:
+    est = ln.est
+    kind = est.method.split(" ")[0]
+    if kind == "periodic" and est.n_averages == 1:
+        kind = "one-period"
+    res = est.resolution_hz if est.resolution_hz is not None else \
+        float(np.median(np.diff(est.freq_hz)))
+    return Estimator(method=kind, resolution_hz=res, averages=max(est.n_averages, 1),
+                     description=est.description or est.method)
+
+
+def _report(ln: _Lines, chosen: Candidate, model: PlantModel, param_std: dict[str, float],
+            warnings: list[str], notes: list[str], val: _Lines | None,
+            cands: list[Candidate], opts: IdentifyOptions) -> FitReport:
     """The fit record, its figures computed from the stored model itself."""
     f, h, coh = ln.est.freq_hz, ln.h, ln.coherence
     m = model_tf(model).response_hz(f)
-    v_nrmse, val_note = None, None
     if val is not None:
         vm = model_tf(model).response_hz(val.est.freq_hz)
-        v_nrmse, val_note = fit_quality(val.h, vm).nrmse, "the validation data"
-    elif isinstance(fit, RationalFit) and fit.validation_nrmse is not None:
-        v_nrmse, val_note = fit.validation_nrmse, "the odd lines, model fitted on the even ones"
+        held: float | None = score_nrmse(val.h, vm)
+        val_note: str | None = "the validation data"
+    else:
+        held = chosen.holdout if np.isfinite(chosen.holdout) else None
+        val_note = ("the odd lines, the same structure fitted on the even ones"
+                    if held is not None else None)
     q = fit_quality(h, m)
     q_coh = None
     if coh is not None and np.count_nonzero(coh >= 0.9) >= 8:
         ok = coh >= 0.9
         q_coh = fit_quality(h[ok], m[ok]).nrmse
-    rfit = fit if isinstance(fit, RationalFit) else None
+    rfit = chosen.fit if isinstance(chosen.fit, RationalFit) else None
     modes: list[dict[str, float | None]]
     if rfit is not None:
         modes = [dict(md) for md in rfit.modes]
@@ -347,19 +489,36 @@ def _report(ln: _Lines, fit: Fts3Fit | RationalFit, model: PlantModel, param_std
                   "f_std_hz": param_std.get("f0_hz"), "zeta_std": param_std.get("zeta")}]
     scan = [OrderScanRow(poles=int(r["poles"]), zeros=int(r["zeros"]),
                          fit_nrmse=float(r["fit_nrmse"]),
-                         validation_nrmse=float(r["validation_nrmse"]))
+                         validation_nrmse=float(r["validation_nrmse"]),
+                         delay_s=float(r.get("delay_s", 0.0)))
             for r in (rfit.order_scan if rfit is not None else [])]
+    rows = [StructureRow(structure=c.structure, weighting=c.weighting,
+                         poles=_n_roots(c)[0], zeros=_n_roots(c)[1], delay_s=c.fit.delay_s,
+                         parameters=c.params, validation_nrmse=c.holdout,
+                         chosen=c is chosen) for c in cands if np.isfinite(c.holdout)]
+    floor = _noise_floor(val, ln)
     band = rfit.mag_std_db if rfit is not None else None
+    method = rfit.method if rfit is not None else \
+        "fts3 peak-picking + weighted NLS (log-complex error)"
     return FitReport(
         nrmse=q.nrmse, fmin_hz=float(f[0]), fmax_hz=float(f[-1]), param_std=param_std,
         max_mag_error_db=q.max_mag_error_db, max_phase_error_deg=q.max_phase_error_deg,
         coherence_min=float(np.min(coh)) if coh is not None else None,
         method=f"{ln.est.method} FRF ({ln.est.n_averages} averages); {method}",
         warnings=warnings, lines_used=int(f.size), nrmse_coherent=q_coh,
-        validation_nrmse=v_nrmse,
-        validation=val_note, screened=_screened(ln), order_scan=scan,
+        validation_nrmse=held, validation=val_note, screened=_screened(ln), order_scan=scan,
         modes=[ModeEstimate(**{k: v for k, v in md.items() if v is not None}) for md in modes],
-        model_mag_std_db=None if band is None else [float(x) for x in band], notes=notes)
+        model_mag_std_db=None if band is None else [float(x) for x in band], notes=notes,
+        structure_scan=rows, weighting=chosen.weighting,
+        estimator=_estimator(ln), validation_noise_nrmse=floor,
+        max_validation_error=opts.max_validation_error,
+        flags=_flags(held, opts.max_validation_error, floor, chosen))
+
+
+def _n_roots(c: Candidate) -> tuple[int, int]:
+    if isinstance(c.fit, RationalFit):
+        return c.fit.poles.size, c.fit.zeros.size
+    return (3 if c.fit.tau_s > 0 else 2), 0
 
 
 def _force(ln: _Lines, model: PlantModel, param_std: dict[str, float]) -> PlantModel | None:
@@ -374,76 +533,167 @@ def _force(ln: _Lines, model: PlantModel, param_std: dict[str, float]) -> PlantM
 
 
 @records_warnings
-def identify(data: TimeSeries | FrfTable, options: IdentifyOptions | None = None,
-             validation: TimeSeries | FrfTable | None = None) -> IdentifyResult:
+def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
+             options: IdentifyOptions | None = None,
+             validation: TimeSeries | FrfTable | MultiSeries | FrfMatrix | None = None
+             ) -> IdentifyResult:
     """Identify a plant model from a time series (FRF estimated first) or a measured FRF.
+
+    By default the structure (Eq. 8 or rational), the order, the delay and the weighting are
+    chosen by held-out validation (:mod:`~fts_tool.ident.auto`); a model whose held-out NRMSE
+    exceeds ``options.max_validation_error`` is still returned, with the reasons in
+    ``artefact.fit.flags`` (the CLI then exits 1).
+
+    Multi-input/multi-output data (:class:`~fts_tool.io.MultiSeries`, a measured
+    :class:`~fts_tool.io.FrfMatrix`) give a plant with ``channels`` and common poles, or, with
+    ``options.channel``, the one channel named (estimated from every input).
 
     Parameters
     ----------
-    data : TimeSeries or FrfTable
+    data : TimeSeries, FrfTable, MultiSeries or FrfMatrix
         SI units (:func:`fts_tool.io.read_measurement` converts them).
     options : IdentifyOptions, optional
-        Model structure, band, periodic-data and order settings.
+        Model structure, weighting, band, periodic-data and order settings.
     validation : TimeSeries or FrfTable, optional
-        A second record of the same plant (another realisation, other periods): the order
-        and the delay are chosen on it and its NRMSE is reported.
+        A second record of the same plant (another realisation, other periods): the
+        structure, order and delay are chosen on it and its NRMSE is reported.
 
     Returns
     -------
     IdentifyResult
+
+    Raises
+    ------
+    InputError
+        Invalid options, data that cannot be estimated or fitted (one line naming why).
     """
     opts = options or IdentifyOptions()
     _validate(opts)
+    if isinstance(data, MultiSeries | FrfMatrix):
+        return _identify_multi(data, opts, validation)
+    if opts.channel is not None:
+        raise InputError("the data have one input and one output: there is no channel to "
+                         "choose", where="${channel}")
     progress = opts.progress or (lambda stage, done, total: None)
     progress("FRF estimate", 0, 1)
     ln = _lines(data, opts)
+    if validation is not None and not isinstance(validation, TimeSeries | FrfTable):
+        raise InputError("expected a single-channel validation record like the data, found a "
+                         "multi-channel one", where="${validate}")
     val = _lines(validation, opts) if validation is not None else None
     progress("FRF estimate", 1, 1)
-    coh = ln.coherence
-    warnings: list[str] = []
-    if coh is not None and np.median(coh) < 0.98:
-        warnings.append(f"median coherence {np.median(coh):.3f} < 0.98 over the band: noise or "
-                        "a nonlinearity (e.g. piezo hysteresis); the model is the best linear "
-                        "approximation, whose gain is lower than the small-signal gain when "
-                        "the actuator is hysteretic")
+    warnings = _coherence_warning(ln)
     notes = list(data.notes)
-    fit: Fts3Fit | RationalFit
-    if opts.model == "fts3":
-        progress("fts3 fit", 0, 1)
-        try:
-            fit, model, param_std, fit_warn, fit_notes = _fit_fts3_model(ln, data, opts, val)
-        except InputError as err:
-            if err.where != "${fmin}/${fmax}" or opts.fmin is not None or opts.fmax is not None:
-                raise
-            # no band was asked for: the data's own excited band misses the resonance
-            raise InputError(err.message.replace("the band", "the data's excited band", 1),
-                             where="${data}", hint="fts3 (Eq. 8) needs its resonance inside "
-                             "the excited band: excite up to it, or fit ${model} rational"
-                             ) from None
-        progress("fts3 fit", 1, 1)
-        method = "fts3 peak-picking + weighted NLS (log-complex error)"
-    else:
-        progress("rational fit", 0, 1)
-        rfit, model = _fit_rational(ln, opts, val)
-        progress("rational fit", 1, 1)
-        param_std, fit_warn, fit_notes, method = {}, list(rfit.warnings), list(rfit.notes), \
-            rfit.method
-        fit = rfit
-    if isinstance(data, TimeSeries):
-        # the delay fitted to sampled data includes the ZOH's half sample (docs/identify.md)
-        model = model.model_copy(update={"hold_delay_s": min(0.5 / data.fs, model.delay_s)})
+    progress("model fit", 0, 1)
+    cands, cand_notes = _all_candidates(ln, val, opts)
+    chosen = choose(cands)
+    progress("model fit", 1, 1)
+    model, param_std, fit_warn, fit_notes = _model_of(chosen, ln)
+    if len(cands) > 1:
+        fit_notes = [_why(chosen, cands), *fit_notes]
+    if isinstance(chosen.fit, Fts3Fit):
+        fit_warn = _fts3_warnings(chosen.fit, ln, data) + fit_warn
+    hold = 0.5 / data.fs if isinstance(data, TimeSeries) and opts.hold == "zoh" else 0.0
+    force_model = _force(ln, model, param_std)  # the force channel as measured
+    if hold:
+        # the fit was of the plant alone (the hold taken out of the estimate): the sampled
+        # record's response is the plant's with the hold's half sample (docs/identify.md)
+        model = model.model_copy(update={"delay_s": model.delay_s + hold,
+                                         "hold_delay_s": hold})
+        ln = _with_hold(ln, hold)
+        val = _with_hold(val, hold) if val is not None else None
     warnings += fit_warn + _plausibility(data, ln)
     progress("nonlinearity check", 0, 1)
-    one_period = isinstance(data, TimeSeries) and ln.est.period_samples == data.u.size
-    warnings += _nonlinearity(data, model, ln.est.freq_hz, one_period)
+    warnings += _nonlinearity(data, model, ln, opts)
     progress("nonlinearity check", 1, 1)
-    force_model = _force(ln, model, param_std)
-    report = _report(ln, fit, model, param_std, method, warnings, notes + fit_notes, val)
+    report = _report(ln, chosen, model, param_std, warnings, notes + cand_notes + fit_notes,
+                     val, cands, opts)
+    plant = _plant(data, ln, model, force_model, report, opts)
+    return IdentifyResult(plant, ln.est, chosen.fit)
+
+
+def _plant(data: TimeSeries | FrfTable, ln: _Lines, model: PlantModel,
+           force_model: PlantModel | None, report: FitReport, opts: IdentifyOptions) -> Plant:
+    """The artefact: the model, the lines it was fitted to and the record."""
     if isinstance(data, TimeSeries):
         report = report.model_copy(update={"sample_rate_hz": float(data.fs)})
-    f, h = ln.est.freq_hz, ln.h
+    report = _rendered(report, opts.names)
+    f, h, coh = ln.est.freq_hz, ln.h, ln.coherence
     frf = FrfData(freq_hz=f.tolist(), re=h.real.tolist(), im=h.imag.tolist(),
                   coherence=None if coh is None else np.clip(coh, 0, 1).tolist())
     units = SignalUnits(input=data.input_unit, output=data.output_unit)
-    plant = Plant(units=units, model=model, frf=frf, force_model=force_model, fit=report)
-    return IdentifyResult(plant, ln.est, fit)
+    return Plant(units=units, model=model, frf=frf, force_model=force_model, fit=report)
+
+
+def _coherence_warning(ln: _Lines) -> list[str]:
+    coh = ln.coherence
+    if coh is None or np.median(coh) >= 0.98:
+        return []
+    return [f"median coherence {np.median(coh):.3f} < 0.98 over the band: noise or a "
+            "nonlinearity (e.g. piezo hysteresis); the model is the best linear approximation, "
+            "whose gain is lower than the small-signal gain when the actuator is hysteretic"]
+
+
+def _all_candidates(ln: _Lines, val: _Lines | None, opts: IdentifyOptions
+                    ) -> tuple[list[Candidate], list[str]]:
+    """:func:`_candidates`, with an fts3 fit asked for on data whose own band misses the
+    resonance named as such."""
+    try:
+        return _candidates(ln, val, opts, opts.model == "fts3")
+    except InputError as err:
+        if opts.model != "fts3" or err.where != "${fmin}/${fmax}" or opts.fmin is not None \
+                or opts.fmax is not None:
+            raise
+        # no band was asked for: the data's own excited band misses the resonance
+        raise InputError(err.message.replace("the band", "the data's excited band", 1),
+                         where="${data}", hint="fts3 (Eq. 8) needs its resonance inside "
+                         "the excited band: excite up to it, or fit ${model} rational"
+                         ) from None
+
+
+def _with_hold(ln: _Lines, hold: float) -> _Lines:
+    """The lines with the hold's half sample of delay back in (what the stored model, whose
+    delay holds it, reproduces)."""
+    g = np.exp(-2j * np.pi * ln.est.freq_hz * hold)
+    h = ln.est.h * g if ln.est.h.ndim == 1 else np.column_stack([ln.est.h[:, 0] * g,
+                                                                  ln.est.h[:, 1:]])
+    # a force channel was left as measured (frf.without_hold)
+    return _Lines(replace(ln.est, h=h), ln.h * g, ln.coherence, ln.sigma, ln.screened,
+                  ln.force, ln.sigma_source)
+
+
+def _identify_multi(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
+                    validation: TimeSeries | FrfTable | MultiSeries | FrfMatrix | None
+                    ) -> IdentifyResult:
+    """Every channel with common poles, or the one ``opts.channel`` names."""
+    if validation is not None and not isinstance(validation, MultiSeries | FrfMatrix):
+        raise InputError("expected a validation record with the same inputs and outputs as the "
+                         "data, found a single-channel one", where="${validate}")
+    if opts.channel is None:
+        plant = identify_channels(data, opts, validation)
+        assert plant.fit is not None
+        plant = plant.model_copy(update={"fit": _rendered(plant.fit, opts.names)})
+        return IdentifyResult(plant, None, None)
+    table, est = channel_table(data, opts)
+    vt = channel_table(validation, opts)[0] if validation is not None else None
+    r = identify(table, replace(opts, channel=None), vt)
+    fit = r.artefact.fit
+    assert fit is not None and r.artefact.model is not None
+    update: dict[str, object] = {"fit": fit.model_copy(update={"estimator": est})}
+    if isinstance(data, MultiSeries):
+        model = r.artefact.model
+        update["model"] = model.model_copy(update={"hold_delay_s": min(0.5 / data.fs,
+                                                                       model.delay_s)})
+        update["fit"] = update["fit"].model_copy(  # type: ignore[attr-defined]
+            update={"sample_rate_hz": float(data.fs)})
+    return replace(r, artefact=r.artefact.model_copy(update=update))
+
+
+def _rendered(report: FitReport, names: Mapping[str, str] | None) -> FitReport:
+    """The record's texts with their parameter tokens named as the caller names them (the
+    Python parameter names by default): an artefact holds no unfilled placeholder."""
+    def r(texts: list[str]) -> list[str]:
+        return [render_names(t, names) for t in texts]
+
+    return report.model_copy(update={"warnings": r(report.warnings), "notes": r(report.notes),
+                                     "flags": r(report.flags)})

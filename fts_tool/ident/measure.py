@@ -14,10 +14,13 @@ from ..lti import Tf, discretize
 from ..sim import calibrate_bouc_wen
 from ..systems import model_tf, plant_model
 
-__all__ = ["simulate_measurement", "simulate_plant_measurement", "nonlinearity_excess_db",
-           "zoh_response_exact", "NONLINEARITY_SAMPLES"]
+__all__ = ["simulate_measurement", "simulate_plant_measurement", "nonlinear_distortion_db",
+           "zoh_response_exact", "NONLINEARITY_SAMPLES", "DISTORTION_EXCESS_DB",
+           "DISTORTION_LEVEL_DB"]
 
 NONLINEARITY_SAMPLES = 1 << 22
+DISTORTION_EXCESS_DB = 10.0  # distortion this far above the noise is evidence
+DISTORTION_LEVEL_DB = -60.0  # and only worth a warning at this level of the output
 
 
 def _zoh_filter(model: Tf, v: NDArray[np.float64], fs: float) -> NDArray[np.float64]:
@@ -97,6 +100,189 @@ def simulate_plant_measurement(plant: Plant, u: NDArray[np.float64], fs: float, 
                                 seed=seed)
 
 
+def _periodic_distortion(u: NDArray[np.float64], y: NDArray[np.float64], fs: float,
+                         model: Tf, period: int, skip: int, fmin: float, fmax: float
+                         ) -> tuple[float, float] | None:
+    """(excess over the noise in dB, level relative to the output in dB) of the output at the
+    in-band lines a periodic excitation leaves out."""
+    n_per = u.size // period - skip
+    if n_per < 2:
+        return None
+    start = skip * period
+    U = np.fft.rfft(u[start:start + n_per * period].reshape(n_per, period), axis=1)
+    Y = np.fft.rfft(y[start:start + n_per * period].reshape(n_per, period), axis=1)
+    f = np.fft.rfftfreq(period, 1 / fs)
+    um = np.abs(U.mean(axis=0))
+    excited = um >= 1e-2 * np.max(um[1:], initial=0.0)
+    band = (f >= fmin) & (f <= fmax) & (f > 0)
+    idle = band & ~excited
+    if np.count_nonzero(idle) < 8 or not np.any(band & excited):
+        return None
+    # what a linear plant puts there: its response to the input's own content (a measured
+    # input's distortion and noise); the rest is distortion or noise, told apart by the
+    # spread between periods
+    m = model.response_hz(f[idle])
+    r = Y[:, idle] - m[None, :] * U[:, idle]
+    mean = r.mean(axis=0)
+    var = np.sum(np.abs(r - mean) ** 2, axis=0) / (n_per - 1) / n_per
+    excess = float(np.mean(np.abs(mean) ** 2) / max(float(np.mean(var)), 1e-300))
+    level = float(np.sum(np.abs(mean) ** 2) / max(float(np.sum(np.abs(Y[:, band & excited]
+                                                                     .mean(axis=0)) ** 2)),
+                                                 1e-300))
+    return 10 * np.log10(max(excess, 1e-300)), 10 * np.log10(max(level, 1e-300))
+
+
+def _harmonic_distortion(u: NDArray[np.float64], y: NDArray[np.float64], fs: float,
+                         model: Tf, fmax: float) -> tuple[float, float] | None:
+    """(excess in dB, level in dB) of the output above a non-periodic excitation's band,
+    where its harmonics fall (1.1 - 3 fmax), over the output beyond them (3 fmax - 0.45 fs),
+    both with the linear response to the input's own content there removed."""
+    lo, hi, top = 1.1 * fmax, 3.0 * fmax, 0.45 * fs
+    if top <= hi * 1.2:
+        return None
+    n = min(u.size, NONLINEARITY_SAMPLES)
+    U, Y = np.fft.rfft(u[:n]), np.fft.rfft(y[:n])
+    f = np.fft.rfftfreq(n, 1 / fs)
+    near = (f > lo) & (f <= hi)
+    far = (f > hi) & (f <= top)
+    inband = (f > 0) & (f <= fmax)
+    if np.count_nonzero(near) < 16 or np.count_nonzero(far) < 16:
+        return None
+    r = Y - model.response_hz(f) * U
+
+    def med(sel: NDArray[np.bool_]) -> float:
+        return float(np.median(np.abs(r[sel]) ** 2))
+
+    excess = med(near) / max(med(far), 1e-300)
+    level = float(np.sum(np.abs(r[near]) ** 2)) / max(float(np.sum(np.abs(Y[inband]) ** 2)),
+                                                      1e-300)
+    return 10 * np.log10(max(excess, 1e-300)), 10 * np.log10(max(level, 1e-300))
+
+
+def _simulated(model: Tf, u: NDArray[np.float64], fs: float, hold_s: float
+               ) -> NDArray[np.float64] | None:
+    """The model's sampled output to ``u`` through a zero-order hold, its delay less the
+    hold's half sample (which the simulation's hold restores), exactly; None when the model
+    cannot be simulated at ``fs``."""
+    sim = model.with_delay(max(model.delay_s - hold_s, 0.0))
+    try:
+        exact = zoh_response_exact(sim, u, fs)
+        return exact if exact is not None else simulate_measurement(sim, u, fs)[0]
+    except FtsError:
+        return None
+
+
+def _sweep_distortion(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, model: Tf,
+                      fmax: float, hold_s: float, parts: int = 64
+                      ) -> tuple[float, float] | None:
+    """(excess in dB, level in dB) of a sweep's 2nd and 3rd harmonics: the residual of the
+    model simulated on the measured input (its ring-down included) in ``parts``
+    Hann-windowed pieces, in the band each piece's input covers times 2 and 3, against the
+    residual at the lines away from the fundamental and its harmonics; medians over the
+    pieces whose harmonics stay in the band (a hysteretic actuator's distortion follows the
+    sweep, a linear plant's noise does not)."""
+    m = u.size // parts
+    n = min(u.size, NONLINEARITY_SAMPLES)
+    if m < 256 or parts * m > n:
+        return None
+    y_model = _simulated(model, u[:parts * m], fs, hold_s)
+    if y_model is None:
+        return None
+    e = y[:parts * m] - y_model
+    win = np.hanning(m)
+    f = np.fft.rfftfreq(m, 1 / fs)
+    top = 0.45 * fs  # the simulated model extends past the band: so does the comparison
+    # pieces whose harmonics stay in the fitted band, and the rest: (ratio, level) each
+    inside: list[tuple[float, float]] = []
+    outside: list[tuple[float, float]] = []
+    for i in range(parts):
+        sl = slice(i * m, (i + 1) * m)
+        mag = np.abs(np.fft.rfft((u[sl] - u[sl].mean()) * win))
+        if mag.max() <= 0:
+            continue
+        live = np.flatnonzero(mag >= 1e-2 * mag.max())
+        lo, hi = f[live[0]], f[live[-1]]
+        if 3 * hi > top or lo <= 0:
+            continue
+        r = np.abs(np.fft.rfft((e[sl] - e[sl].mean()) * win)) ** 2
+        near = np.zeros(f.size, bool)
+        for k in (2, 3):
+            near |= (f >= k * lo - 2 * fs / m) & (f <= k * hi + 2 * fs / m)
+        quiet = ~near & ~((f >= lo - 3 * fs / m) & (f <= hi + 3 * fs / m)) & (f > 0) & \
+            (f <= top)
+        if np.count_nonzero(quiet) < 16 or not np.any(near):
+            continue
+        Y = np.fft.rfft((y[sl] - y[sl].mean()) * win)
+        # above a low-pass plant's band its harmonics are filtered away: the pieces whose
+        # harmonics stay in the fitted band say most, when there are enough of them
+        (inside if 3 * hi <= fmax else outside).append((
+            float(np.mean(r[near])) / max(float(np.median(r[quiet])), 1e-300),
+            float(np.sum(r[near])) / max(float(np.sum(np.abs(Y[live]) ** 2)), 1e-300)))
+    use = inside if len(inside) >= 4 else inside + outside
+    if len(use) < 4:
+        return None
+    ratios, levels = zip(*use, strict=True)
+    return (10 * np.log10(max(float(np.median(ratios)), 1e-300)),
+            10 * np.log10(max(float(np.median(levels)), 1e-300)))
+
+
+def nonlinear_distortion_db(u: NDArray[np.float64], y: NDArray[np.float64], fs: float,
+                            model: Tf, fmin: float, fmax: float, *,
+                            period: int | None = None, skip_periods: int = 0,
+                            sweep: bool = False, hold_s: float = 0.0
+                            ) -> tuple[float, float] | None:
+    """Evidence of a nonlinear response in a record the linear ``model`` was fitted to.
+
+    A linear plant's output is its response to the input plus noise; a nonlinearity (piezo
+    hysteresis) adds distortion at frequencies the input does not excite. Periodic data
+    (two periods or more): at the in-band lines the excitation leaves out, the output
+    minus the model's response to the input's own content there, averaged over periods,
+    against its spread between periods (Pintelon & Schoukens' detection of nonlinear
+    distortions; for noise alone the ratio is 1, 0 dB). A single sweep: its 2nd and 3rd
+    harmonics, which follow the sweep, piece by piece (:func:`_sweep_distortion`). Other
+    data: above the excited band,
+    where the harmonics fall (1.1 - 3 fmax), against the output beyond them, both without
+    the model's response to the input there. The model is the fitted FRF model (the sampled
+    data's response, hold included): nothing is simulated, so its own small errors inside
+    the band do not read as a nonlinearity.
+
+    Parameters
+    ----------
+    u, y : (n,) ndarray
+        The record (SI).
+    fs : float, Hz
+    model : Tf
+        The identified model (its delay included).
+    fmin, fmax : float, Hz
+        The band the model was fitted on.
+    period : int, optional
+        The excitation's period (samples), for periodic data.
+    skip_periods : int
+        Leading (transient) periods left out.
+    sweep : bool
+        The record is a single sweep.
+    hold_s : float
+        The part of the model's delay that is the data's zero-order hold (the sweep test
+        simulates the model through a hold).
+
+    Returns
+    -------
+    (float, float) or None
+        The excess over the noise and the distortion's level relative to the output, dB;
+        None when the record leaves nowhere to look (one period, every line excited, no band
+        above the excitation).
+    """
+    if period is not None and u.size // period - skip_periods >= 2:
+        return _periodic_distortion(u, y, fs, model, period, skip_periods, fmin, fmax)
+    if period is not None:
+        return None
+    if sweep:
+        found = _sweep_distortion(u, y, fs, model, fmax, hold_s)
+        if found is not None:
+            return found
+    return _harmonic_distortion(u, y, fs, model, fmax)
+
+
 def zoh_response_exact(model: Tf, u: NDArray[np.float64], fs: float
                        ) -> NDArray[np.float64] | None:
     """Sampled output of ``model`` (delay included, any fraction of a sample) to the samples
@@ -139,38 +325,3 @@ def zoh_response_exact(model: Tf, u: NDArray[np.float64], fs: float
     if pr.d:
         y += pr.d * (np.concatenate([[0.0], v[:-1]]) if frac > 0 else v)
     return y
-
-
-def nonlinearity_excess_db(u: NDArray[np.float64], y: NDArray[np.float64], fs: float,
-                           model: Tf, fmin: float, fmax: float, *,
-                           one_period: bool = False) -> float | None:
-    """In-band excess of the time-domain residual over its out-of-band floor, dB.
-
-    The fitted linear model is simulated on the measured input (ZOH, as the measurement, with
-    its delay exactly, fractions of a sample included: :func:`zoh_response_exact`); the
-    residual y - y_model is white sensor noise for a linear plant (flat spectrum), while an
-    actuator nonlinearity such as hysteresis leaves distortion where the plant is excited.
-    ``None`` when the data has no band above the excitation to measure the floor.
-    ``one_period``: the record is one period in steady state (a periodic record with no
-    transient), so the model runs over three repetitions of it and the last is compared.
-    """
-    from scipy.signal import welch
-
-    lo, hi = max(1.5 * fmax, fmax + 1), 0.45 * fs
-    if hi <= lo:
-        return None
-    # a few million samples are plenty for a spectral comparison; the prefix bounds memory
-    u, y = u[:NONLINEARITY_SAMPLES], y[:NONLINEARITY_SAMPLES]
-    drive = np.tile(u, 3) if one_period else u
-    try:
-        exact = zoh_response_exact(model, drive, fs)
-        y_model = exact if exact is not None else simulate_measurement(model, drive, fs)[0]
-        y_model = y_model[-u.size:]
-    except FtsError:  # a model that cannot be simulated at fs says nothing about linearity
-        return None
-    f, p = welch(y - y_model, fs, nperseg=min(u.size, 4096))
-    inband = (f >= max(fmin, f[1])) & (f <= fmax)
-    floor = (f >= lo) & (f <= hi)
-    if not np.any(inband) or not np.any(floor):
-        return None
-    return float(10 * np.log10(np.median(p[inband]) / max(np.median(p[floor]), 1e-300)))

@@ -14,7 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse"]
+__all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse",
+           "magnitude_weights", "score_nrmse", "MAGNITUDE_FLOOR"]
+
+MAGNITUDE_FLOOR = 0.1  # of the median smoothed magnitude: the floor of the relative weights
 
 
 @dataclass(frozen=True)
@@ -74,3 +77,26 @@ def line_weights(h: NDArray[np.complex128], coherence: NDArray[np.float64] | Non
     if sig is None:
         return np.ones(h.size)
     return np.abs(h) / sig
+
+
+def magnitude_weights(h: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """1/|H| smoothed (a running median over a hundredth of the lines, at least 5), floored
+    at ``MAGNITUDE_FLOOR`` times its median: weights under which every part of the response
+    counts in proportion to its own size (a double integrator's modes three decades down as
+    much as its low-frequency lines), while a narrow resonance keeps its peak's weight and a
+    deep notch or a noise-level roll-off cannot dominate."""
+    from scipy.ndimage import median_filter
+
+    mag = np.abs(np.asarray(h))
+    size = max(5, mag.size // 100) | 1
+    smooth = np.asarray(median_filter(mag, size=min(size, mag.size), mode="nearest"), float)
+    floor = MAGNITUDE_FLOOR * float(np.median(smooth))
+    return 1.0 / np.maximum(smooth, max(floor, 1e-300))
+
+
+def score_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128]) -> float:
+    """The NRMSE every choice of identify is made on: ||w (H - M)|| / ||w H|| with the
+    :func:`magnitude_weights` of H (for a response of modest dynamic range, the plain NRMSE).
+    """
+    w = magnitude_weights(h)
+    return weighted_nrmse(h, model, w)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["isolated_outliers"]
+__all__ = ["isolated_outliers", "shows_feature"]
 
 
 def _loo_errors(f: NDArray[np.float64], h: NDArray[np.complex128], half: int
@@ -75,3 +75,22 @@ def isolated_outliers(f: NDArray[np.float64], h: NDArray[np.complex128], *, half
         else:
             feature[keep[worst]] = True
     return bad
+
+
+def shows_feature(f: NDArray[np.float64], h: NDArray[np.complex128], f0: float, *,
+                  half: int = 3, threshold: float = 6.0) -> bool:
+    """The data themselves show a peak or notch at ``f0`` (Hz): one of the two lines nearest
+    to it stands out from a quadratic through its neighbours by more than ``threshold``
+    times the local noise (the running median of those prediction errors, as in
+    :func:`isolated_outliers`). A feature narrower than the line spacing that the model has
+    but the lines do not show is not supported by the data."""
+    n = h.size
+    if n < 4 * half + 3 or not f[0] <= f0 <= f[-1]:
+        return False
+    k = int(np.searchsorted(f, f0))
+    lo, hi = max(k - 60, 0), min(k + 60, n)
+    if hi - lo < 4 * half + 3:
+        lo, hi = max(0, hi - (4 * half + 3)), min(n, lo + 4 * half + 3)
+    ratio = _ratios(f[lo:hi], h[lo:hi], half)
+    near = [i for i in (k - 1, k) if lo <= i < hi]
+    return bool(max(ratio[i - lo] for i in near) > threshold)

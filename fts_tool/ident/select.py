@@ -1,21 +1,37 @@
-"""Rational model structure: the order asked for or chosen by validation, and a pure delay
-kept only when it helps.
+"""Rational model structure: the order asked for or chosen by validation, a pure delay
+compared against right-half-plane zeros, and only the poles and zeros the data support.
 
 Validation: on a separate data set when one is given, else on the odd lines with the model
 fitted on the even ones (isolated outlier lines have been screened out before, so the odd
-lines are a fair held-out set). The error is the weighted NRMSE ||w (H - M)|| / ||w H||
-(w = 1/sigma when the noise is known, else 1: then the plain NRMSE).
+lines are a fair held-out set). Every choice here is made on one figure, the **held-out
+NRMSE** ||w (H_val - M)|| / ||w H_val|| with w the inverse smoothed magnitude of H_val
+(floored: :func:`~fts_tool.ident.quality.score_nrmse`), so that candidates fitted with
+different weightings, orders and delays are compared on the same scale (the noise of the
+held-out lines adds the same amount to every candidate's figure), and every decade of the
+response counts: an unweighted NRMSE of a double integrator sees only its lowest lines.
 
-Order: 2, 4, 6 ... poles (one zero fewer), until the validation error has not improved by
-1 % for 4 steps, the 2 n_p real parameters reach a quarter of the fitting lines' real
-equations (2 per line: n_p <= lines / 4), or ``max_poles``; the smallest order within
-``ORDER_TOLERANCE`` of the best validation error is chosen (the parsimony rule of FDIDENT
-users and MATLAB's ``tfest`` order scans: past that point extra poles fit the noise). A scan
-stopped by ``max_poles`` while still improving is said in a warning.
+Order: 2, 4, 6 ... poles (one zero fewer), until the held-out error has not improved by 1 %
+for 4 steps, the real parameters reach half of the fitting lines' real equations
+(n_p <= lines / 2), or ``max_poles``; then the candidate with the fewest parameters among
+those within ``ORDER_TOLERANCE`` of the best held-out error is chosen (the parsimony rule of
+FDIDENT users and MATLAB's ``tfest`` order scans: past that point extra poles fit the
+noise). A scan stopped by ``max_poles`` while still improving is said in a warning.
 
-Delay: a 1-D search of the weighted fit error over the delay (a grid over [0, 2/fmax], then
-a bounded scalar refinement; no phase unwrapping), each point a warm-started refit; the delay
-is kept only if it lowers the validation error by ``DELAY_MARGIN``.
+Delay: searched over [0, tau_max], tau_max from the data's phase slope (all of the phase lag
+over the band taken as delay, x1.5; at least 2/fmax), on a grid of at most a quarter cycle at
+fmax, then a bounded scalar refinement; each point a warm-started refit. A rational model can
+mimic a delay with right-half-plane zero pairs and extra poles, so with a delay found the
+orders below the chosen one are scanned again with it, and the delayed and delay-free
+candidates compete on held-out error and parsimony together (a delay is one parameter, a zero
+pair two): a 4-pole model with its delay wins over 12 poles with two right-half-plane zero
+pairs that validate no better.
+
+Support (:func:`supported_model`): a pole or zero whose -3 dB bandwidth 2 zeta f is below
+the line spacing describes a peak or notch narrower than anything the lines resolve, and a
+pole-zero doublet (a zero pair within three lines of a pole pair) next to nothing; each is
+removed (a zero with its pole pair, or widened to the line spacing) unless that raises the
+error by more than ``SUPPORT_TOLERANCE``: only a feature the data themselves show survives.
+The validated structure is judged on the held-out lines, the final fit on all lines.
 """
 
 from __future__ import annotations
@@ -27,17 +43,20 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..progress import Progress
-from .quality import fit_quality, weighted_nrmse
-from .rational import RationalFit, fit_rational
-from .vectfit import vector_fit
+from .quality import fit_quality, score_nrmse, weighted_nrmse
+from .rational import RationalFit, eval_zpk, fit_rational
+from .vectfit import fit_from_poles, vector_fit
 
 __all__ = ["RationalOptions", "FitLines", "fit_rational_model", "ORDER_TOLERANCE",
-           "DELAY_MARGIN", "MAX_POLES", "SCORE_FLOOR"]
+           "DELAY_MARGIN", "MAX_POLES", "SCORE_FLOOR", "SUPPORT_TOLERANCE", "holdout_nrmse",
+           "delay_bound", "supported_model", "n_parameters", "line_spacing"]
 
 ORDER_TOLERANCE = 0.02
-SCORE_FLOOR = 1e-6  # a validation NRMSE below this is rounding: the data are noise-free
+SCORE_FLOOR = 1e-6  # a held-out NRMSE below this is rounding: the data are noise-free
 DELAY_MARGIN = 0.02
+SUPPORT_TOLERANCE = 0.005  # a removal raising the held-out error by less is no loss
 MAX_POLES = 60
+_DELAY_GRID_MAX = 41
 
 
 @dataclass(frozen=True)
@@ -65,16 +84,36 @@ class FitLines:
         return FitLines(self.f[sel], self.h[sel], self.w[sel])
 
 
+def holdout_nrmse(fit: RationalFit, val: FitLines) -> float:
+    """The score of ``fit`` (delay included) on the lines of ``val``:
+    :func:`~fts_tool.ident.quality.score_nrmse`, the NRMSE weighted by the inverse smoothed
+    magnitude of the held-out response (the plain NRMSE for a response of modest range)."""
+    return score_nrmse(val.h, fit.response(val.f))
+
+
+def n_parameters(n_poles: int, n_zeros: int, delay: bool) -> int:
+    """Real parameters of a rational model: its poles, zeros, gain and delay."""
+    return n_poles + n_zeros + 1 + int(delay)
+
+
+def line_spacing(f: NDArray[np.float64]) -> float:
+    """The median spacing of the lines, Hz (the resolution of the data)."""
+    return float(np.median(np.diff(f))) if f.size > 1 else float("inf")
+
+
+SCAN_ITERATIONS = 6  # relocations per order of the scan, each warm-started from the last
+
+
 def _fit_order(d: FitLines, n_p: int, n_z: int, delay: float = 0.0,
                poles0: NDArray[np.complex128] | None = None, quick: bool = False,
-               vf: bool = False) -> RationalFit:
+               vf: bool = False, iterations: int = 20) -> RationalFit:
     """One fit of the given order with the delay removed from the data; the quality is
     against the data with the delay in the model. Vector fitting above 6 poles (or with
     ``vf``), Sanathanan-Koerner + NLS below."""
     hd = d.h * np.exp(2j * np.pi * d.f * delay)
     if (vf or n_p > 6) and n_p - 1 - n_z <= 4:
         fit = vector_fit(d.f, hd, d.w, n_poles=n_p, n_zeros=n_z, poles0=poles0,
-                         iterations=4 if quick and poles0 is not None else 20)
+                         iterations=4 if quick and poles0 is not None else iterations)
     else:
         fit = fit_rational(d.f, hd, d.w, n_poles=n_p, n_zeros=n_z, refine=not quick,
                            rel_weights=d.w * np.abs(d.h))
@@ -85,13 +124,39 @@ def _fit_order(d: FitLines, n_p: int, n_z: int, delay: float = 0.0,
             if weighted_nrmse(hd, alt.response(d.f), d.w) < weighted_nrmse(
                     hd, fit.response(d.f), d.w):
                 fit = alt
+    return _with_delay(fit, d, delay)
+
+
+def _with_delay(fit: RationalFit, d: FitLines, delay: float) -> RationalFit:
     fit.delay_s = delay
     fit.quality = fit_quality(d.h, fit.response(d.f))
     return fit
 
 
-def _score(fit: RationalFit, d: FitLines) -> float:
-    return weighted_nrmse(d.h, fit.response(d.f), d.w)
+@dataclass
+class _Trial:
+    """A candidate fitted on the fitting lines and its held-out error."""
+
+    fit: RationalFit
+    n_poles: int
+    n_zeros: int
+    delay: float
+    holdout: float
+
+    @property
+    def params(self) -> int:
+        return n_parameters(self.n_poles, self.n_zeros, self.delay > 0)
+
+    @property
+    def rhp_zeros(self) -> int:
+        return int(np.count_nonzero(self.fit.zeros.real > 0))
+
+
+def _trial(d: FitLines, val: FitLines, n_p: int, n_z: int, delay: float = 0.0,
+           poles0: NDArray[np.complex128] | None = None, vf: bool = False,
+           iterations: int = 20) -> _Trial:
+    fit = _fit_order(d, n_p, n_z, delay, poles0, vf=vf, iterations=iterations)
+    return _Trial(fit, n_p, n_z, delay, holdout_nrmse(fit, val))
 
 
 def _split(train: FitLines, val: FitLines | None) -> tuple[FitLines, FitLines, str]:
@@ -101,74 +166,127 @@ def _split(train: FitLines, val: FitLines | None) -> tuple[FitLines, FitLines, s
         "the odd lines (model fitted on the even ones)"
 
 
-def _scan(fit_set: FitLines, val: FitLines, max_poles: int, progress: Progress | None
-          ) -> tuple[list[dict[str, float]], list[str]]:
-    scan: list[dict[str, float]] = []
+def _scan_limit(fit_set: FitLines, max_poles: int) -> tuple[int, bool]:
+    # about 2 n_p real parameters against 2 real equations per line: at most half of them
+    # (held-out validation, not this bound, is what stops an order that fits the noise)
+    by_lines = max(2, 2 * (fit_set.f.size // 4))
+    return (by_lines, False) if by_lines < max_poles else (max_poles, True)
+
+
+def _next_poles(prev: _Trial, d: FitLines) -> NDArray[np.complex128]:
+    """The previous order's poles and a new pair (1 % damping) where its weighted residual,
+    smoothed over a fiftieth of the lines, is largest: a warm start for two more poles."""
+    from scipy.ndimage import uniform_filter1d
+
+    r = np.abs(d.w * (d.h - prev.fit.response(d.f) * 1.0))
+    r = uniform_filter1d(r, size=max(3, d.f.size // 50), mode="nearest")
+    wk = 2 * np.pi * float(d.f[int(np.argmax(r))])
+    return np.concatenate([prev.fit.poles, [-0.01 * wk + 1j * wk, -0.01 * wk - 1j * wk]])
+
+
+def _scan(fit_set: FitLines, val: FitLines, max_poles: int, progress: Progress | None,
+          delay: float = 0.0, orders: range | None = None
+          ) -> tuple[list[_Trial], list[str]]:
+    """Fits of increasing order (each warm-started from the one before, SCAN_ITERATIONS
+    relocations); stops after 4 steps without a 1 % gain."""
+    trials: list[_Trial] = []
     warnings: list[str] = []
-    limit = max_poles
-    # 2 n_p real parameters against 2 real equations per line: at most a quarter of them
-    by_lines = max(2, 2 * (fit_set.f.size // 8))
-    if by_lines < limit:
-        limit = by_lines
+    limit, by_max = _scan_limit(fit_set, max_poles)
+    steps = orders if orders is not None else range(2, limit + 1, 2)
     best, since = np.inf, 0
-    for n_p in range(2, limit + 1, 2):
+    stage = "order scan" if delay == 0 else "order scan with the delay"
+    up = steps.step > 0
+    for i, n_p in enumerate(steps):
         if progress is not None:
-            progress("order scan", n_p // 2, limit // 2)
-        fit = _fit_order(fit_set, n_p, n_p - 1, vf=True)
-        v = _score(fit, val)
-        if not (np.isfinite(v) and np.isfinite(fit.quality.nrmse)):
+            progress(stage, i, len(steps))
+        prev = trials[-1] if trials else None
+        if up and prev is not None and prev.n_poles == n_p - 2:
+            t = _trial(fit_set, val, n_p, n_p - 1, delay, _next_poles(prev, fit_set),
+                       vf=True, iterations=SCAN_ITERATIONS)
+        else:
+            t = _trial(fit_set, val, n_p, n_p - 1, delay, vf=True,
+                       iterations=SCAN_ITERATIONS + 6)
+        if not (np.isfinite(t.holdout) and np.isfinite(t.fit.quality.nrmse)):
             warnings.append(f"the {n_p}-pole fit of the order scan failed (its response is "
                             "not finite); left out of the scan")
             continue
-        scan.append({"poles": n_p, "zeros": n_p - 1, "fit_nrmse": fit.quality.nrmse,
-                     "validation_nrmse": v})
-        if v < best * (1 - 0.01) and best > SCORE_FLOOR:  # rounding is no improvement
-            best, since = v, 0
+        trials.append(t)
+        if t.holdout < best * (1 - 0.01) and best > SCORE_FLOOR:  # rounding is no gain
+            best, since = t.holdout, 0
         else:
             since += 1
         if since >= 4 and n_p >= 6:
             break
     else:
-        if since == 0 and len(scan) > 1:
-            why = ("the maximum order: raise ${max_order}" if limit == max_poles
-                   else "a quarter of the lines: more lines are needed for more poles")
+        if orders is None and since == 0 and len(trials) > 1:
+            why = ("the maximum order: raise ${max_order}" if by_max
+                   else "half of the lines: more lines are needed for more poles")
             warnings.append(f"the order scan stopped at {limit} poles ({why}) while the "
-                            "validation error was still falling")
+                            "held-out error was still falling")
     if progress is not None:
-        progress("order scan", limit // 2, limit // 2)
-    return scan, warnings
+        progress(stage, len(steps), len(steps))
+    return trials, warnings
 
 
-def _choose(scan: list[dict[str, float]]) -> dict[str, float]:
-    if not scan:
+def _choose(trials: list[_Trial]) -> _Trial:
+    """The fewest parameters (a right-half-plane zero counting as one more) within
+    ORDER_TOLERANCE of the best held-out error (ties: fewer right-half-plane zeros, then the
+    lower error)."""
+    if not trials:
         raise InputError("every fit of the order scan failed (no finite model response); "
                          "give the order (${n_poles})", where="${order}")
-    # below SCORE_FLOOR the errors are rounding (noise-free data): every such order is best,
-    # and the smallest is chosen, not the one whose rounding happens to be smallest
-    best = max(min(s["validation_nrmse"] for s in scan), SCORE_FLOOR)
-    return next(s for s in scan if s["validation_nrmse"] <= (1 + ORDER_TOLERANCE) * best)
+    # below SCORE_FLOOR the errors are rounding (noise-free data): every such order is best
+    best = max(min(t.holdout for t in trials), SCORE_FLOOR)
+    ok = [t for t in trials if t.holdout <= (1 + ORDER_TOLERANCE) * best]
+    # a right-half-plane zero counts as one more parameter: a pair that only mimics a
+    # delay's phase (validating no better than the delay) loses to the delay
+    return min(ok, key=lambda t: (t.params + t.rhp_zeros, t.rhp_zeros, t.holdout))
 
 
-def _delay_search(d: FitLines, n_p: int, n_z: int, base: RationalFit) -> float:
-    """The delay minimising the weighted fit error (grid, then bounded refinement)."""
+def delay_bound(d: FitLines) -> float:
+    """The longest delay the data's phase allows: all of the unwrapped phase lag across the
+    band taken as delay, x1.5, and at least 2/fmax (seconds)."""
+    if d.f.size < 2:
+        return 2.0 / float(d.f[-1])
+    # the unwrapped phase from the wrapped steps between neighbouring lines
+    steps = np.angle(d.h[1:] / d.h[:-1])
+    lag = -float(np.sum(steps))
+    slope = 1.5 * max(lag, 0.0) / (2 * np.pi * (d.f[-1] - d.f[0]))
+    return max(2.0 / float(d.f[-1]), slope)
+
+
+def _delay_search(d: FitLines, base: _Trial, t_max: float) -> float:
+    """The delay of ``base``'s order: the minimum of the weighted fit error (grid of at most
+    a quarter cycle at fmax, then bounded refinement); or, where that error is flat within
+    ``ORDER_TOLERANCE`` (the band cannot tell a delay from the right-half-plane zero pairs
+    and extra poles that mimic its phase), the smallest delay of that flat region at which
+    the fit has the fewest right-half-plane zeros."""
     from scipy.optimize import minimize_scalar
 
-    t_max = 2.0 / d.f[-1]
-    cache: dict[float, float] = {}
+    cache: dict[float, tuple[float, int]] = {}
 
-    def cost(t: float) -> float:
+    def fit_at(t: float) -> tuple[float, int]:
         if t not in cache:
-            fit = _fit_order(d, n_p, n_z, t, base.poles, quick=True)
-            cache[t] = _score(fit, d)
+            fit = _fit_order(d, base.n_poles, base.n_zeros, t, base.fit.poles, quick=True)
+            cache[t] = (weighted_nrmse(d.h, fit.response(d.f), d.w),
+                        int(np.count_nonzero(fit.zeros.real > 0)))
         return cache[t]
 
-    grid = np.linspace(0.0, t_max, 11)
-    costs = [cost(float(t)) for t in grid]
+    n_grid = int(np.clip(np.ceil(4 * t_max * d.f[-1]) + 1, 11, _DELAY_GRID_MAX))
+    grid = np.linspace(0.0, t_max, n_grid)
+    found = [fit_at(float(t)) for t in grid]
+    costs = np.array([c for c, _ in found])
+    rhp = np.array([r for _, r in found])
     i = int(np.argmin(costs))
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded",
+    res = minimize_scalar(lambda t: fit_at(float(t))[0], bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-3 / d.f[-1], "maxiter": 12})
-    return float(res.x) if res.fun < costs[i] else float(grid[i])
+    t_best = float(res.x) if res.fun < costs[i] else float(grid[i])
+    flat = costs <= (1 + ORDER_TOLERANCE) * float(costs.min())
+    fewest = int(rhp[flat].min())
+    if fewest < fit_at(t_best)[1]:
+        return float(grid[np.flatnonzero(flat & (rhp == fewest))[0]])
+    return t_best
 
 
 def _orders(opts: RationalOptions) -> tuple[int, int]:
@@ -183,50 +301,277 @@ def _orders(opts: RationalOptions) -> tuple[int, int]:
     return n_p, n_z
 
 
+def _describe(t: _Trial) -> str:
+    rhp = f", {t.rhp_zeros} right-half-plane zero(s)" if t.rhp_zeros else ""
+    delay = f" + delay {t.delay * 1e6:.4g} us" if t.delay > 0 else ""
+    return f"{t.n_poles} poles{delay}{rhp}: held-out {100 * t.holdout:.3g} %"
+
+
+def _with_delay_candidates(fit_set: FitLines, val: FitLines, chosen: _Trial,
+                           trials: list[_Trial], order_auto: bool, t_max: float,
+                           progress: Progress | None) -> tuple[_Trial, list[_Trial], str]:
+    """The delay against the delay-free fits (and their right-half-plane zeros)."""
+    if progress is not None:
+        progress("delay search", 0, 1)
+    t = _delay_search(fit_set, chosen, t_max)
+    if progress is not None:
+        progress("delay search", 1, 1)
+    if t <= 0:
+        return chosen, [], (f"delay search over 0-{t_max * 1e6:.4g} us: none improves the "
+                            "fit")
+    delayed = [_trial(fit_set, val, chosen.n_poles, chosen.n_zeros, t, chosen.fit.poles)]
+    if order_auto:
+        # with the delay, fewer poles may do what the right-half-plane zeros did
+        lower = range(chosen.n_poles - 2, 1, -2)
+        extra, _ = _scan(fit_set, val, MAX_POLES, progress, delay=t, orders=lower)
+        delayed += extra
+    if order_auto:
+        pick = _choose(trials + delayed)
+    else:
+        d = delayed[0]
+        gain = d.holdout < (1 - DELAY_MARGIN) * chosen.holdout
+        tie = d.holdout <= (1 + ORDER_TOLERANCE) * chosen.holdout and \
+            d.rhp_zeros < chosen.rhp_zeros
+        pick = d if gain or tie else chosen
+    best_delayed = min(delayed, key=lambda x: x.holdout)
+    note = (f"delay search over 0-{t_max * 1e6:.4g} us found {t * 1e6:.4g} us; "
+            f"without it {_describe(chosen)}, with it {_describe(best_delayed)}: "
+            + (f"delay kept ({pick.n_poles} poles)" if pick.delay > 0
+               else "delay not kept (no better on held-out data)"))
+    return pick, delayed, note
+
+
+def _remove_poles(fit: RationalFit, d: FitLines, drop: NDArray[np.bool_]) -> RationalFit:
+    """``fit`` without the poles ``drop`` (pairs), its residues refitted on ``d``, one zero
+    fewer per pole removed (the relative degree kept)."""
+    poles = fit.poles[~drop]
+    n_z = max(fit.zeros.size - int(np.count_nonzero(drop)), 0)
+    n_z = min(n_z, poles.size)
+    hd = d.h * np.exp(2j * np.pi * d.f * fit.delay_s)
+    new = fit_from_poles(d.f, hd, d.w, poles, n_z)
+    new.method = fit.method
+    return _with_delay(new, d, fit.delay_s)
+
+
+def _bandwidth_hz(r: complex) -> float:
+    """-3 dB bandwidth 2 zeta f of a root's resonance (or notch), Hz."""
+    return abs(r.real) / np.pi
+
+
+def _narrow(fit: RationalFit, df: float) -> list[complex]:
+    """Upper-half-plane poles and zeros narrower than the line spacing, narrowest first."""
+    roots = np.concatenate([fit.poles[fit.poles.imag > 0], fit.zeros[fit.zeros.imag > 0]])
+    return sorted((complex(r) for r in roots if _bandwidth_hz(r) < df), key=_bandwidth_hz)
+
+
+def _doublets(fit: RationalFit, df: float) -> list[complex]:
+    """Upper-half-plane poles with a zero within three lines of them, narrowest first."""
+    z = fit.zeros[fit.zeros.imag > 0]
+    if not z.size:
+        return []
+    return sorted((complex(p) for p in fit.poles
+                   if p.imag > 0 and np.min(np.abs(z - p)) / (2 * np.pi) < 3 * df),
+                  key=_bandwidth_hz)
+
+
+def _pair_mask(roots: NDArray[np.complex128], r: complex) -> NDArray[np.bool_]:
+    tol = 1e-12 * max(abs(r), 1.0)
+    return (np.abs(roots - r) < tol) | (np.abs(roots - np.conj(r)) < tol)
+
+
+def _is_pole(fit: RationalFit, r: complex) -> bool:
+    return bool(np.any(_pair_mask(fit.poles, r)))
+
+
+def _nearest_pole_pair(fit: RationalFit, z: complex) -> complex | None:
+    up = fit.poles[fit.poles.imag > 0]
+    return complex(up[np.argmin(np.abs(up - z))]) if up.size else None
+
+
+def _widen_zero(fit: RationalFit, d: FitLines, z: complex, df: float) -> RationalFit:
+    """The zero pair at ``z`` widened to the line spacing (its side of the axis kept), the
+    gain refitted: the narrowest notch the lines resolve."""
+    re = float(np.sign(z.real) or -1.0) * np.pi * df * (1 + 1e-9)
+    zeros = fit.zeros.copy()
+    zeros[_pair_mask(zeros, z)] = [complex(re, x.imag) for x in zeros[_pair_mask(zeros, z)]]
+    s = 2j * np.pi * d.f
+    shape = eval_zpk(zeros, fit.poles, 1.0, s) * np.exp(-s * fit.delay_s)
+    w2 = d.w**2
+    k = float(np.real(np.sum(w2 * d.h * np.conj(shape)) / np.sum(w2 * np.abs(shape) ** 2)))
+    num = k * np.real(np.poly(zeros)) if zeros.size else np.array([k])
+    new = RationalFit(num, fit.den, fit.delay_s, fit.poles, zeros, fit.quality, fit.method,
+                      gain=k)
+    return _with_delay(new, d, fit.delay_s)
+
+
+def _without_root(fit: RationalFit, d: FitLines, r: complex, df: float
+                  ) -> tuple[RationalFit, str]:
+    """``fit`` without the root pair ``r`` (a zero goes with the pole pair within three
+    lines of it, or is widened to the line spacing when there is none), and what was done."""
+    if _is_pole(fit, r):
+        return _remove_poles(fit, d, _pair_mask(fit.poles, r)), "removed"
+    p = _nearest_pole_pair(fit, r)
+    if p is not None and abs(p - r) / (2 * np.pi) < 3 * df:
+        return _remove_poles(fit, d, _pair_mask(fit.poles, p)), "removed (with its pole pair)"
+    return _widen_zero(fit, d, r, df), "widened to the line spacing"
+
+
+def _unresolved_doublets(fit: RationalFit, df: float) -> list[complex]:
+    """Upper poles with a zero closer than one line spacing and one of the two narrower than
+    it: a pole-zero pair whose feature no line of the data resolves."""
+    z = fit.zeros[fit.zeros.imag > 0]
+    out = []
+    for p in fit.poles[fit.poles.imag > 0]:
+        if not z.size:
+            break
+        zz = z[int(np.argmin(np.abs(z - p)))]
+        if abs(zz - p) / (2 * np.pi) < df and min(_bandwidth_hz(p), _bandwidth_hz(zz)) < df:
+            out.append(complex(p))
+    return sorted(out, key=_bandwidth_hz)
+
+
+def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | None = None
+                    ) -> tuple[RationalFit, list[str]]:
+    """``fit`` reduced to the poles and zeros the data support (module docstring).
+
+    - A pole-zero doublet closer than one line spacing with a bandwidth below it describes
+      a feature no line resolves: its pole pair is removed (the residues refitted).
+    - Every other complex pole or zero narrower than the line spacing, and every doublet
+      within three lines, is tried without: the change is kept when the error on the judging
+      lines (``val``, or ``d`` itself) rises by no more than ``SUPPORT_TOLERANCE``. A narrow
+      root whose removal costs more is a feature the lines show (an undersampled resonance)
+      and stays.
+
+    Parameters
+    ----------
+    fit : RationalFit
+        A fit to the lines ``d`` (delay included).
+    d : FitLines
+        The lines it was fitted to (residues are refitted on them).
+    df : float
+        The data's line spacing, Hz.
+    val : FitLines, optional
+        Held-out lines to judge on (default ``d``).
+
+    Returns
+    -------
+    (RationalFit, list of str)
+        The reduced fit and a note per change.
+    """
+    ref = val if val is not None else d
+    base = holdout_nrmse(fit, ref)
+    notes: list[str] = []
+    for _ in range(fit.poles.size):
+        bad = _unresolved_doublets(fit, df)
+        if not bad:
+            break
+        p = bad[0]
+        alt = _remove_poles(fit, d, _pair_mask(fit.poles, p))
+        e = holdout_nrmse(alt, ref)
+        notes.append(f"pole-zero doublet at {abs(p) / (2 * np.pi):.5g} Hz (closer and "
+                     f"narrower than the line spacing {df:.3g} Hz: no line resolves it) "
+                     f"removed: error {100 * base:.3g} % -> {100 * e:.3g} %")
+        fit, base = alt, e
+    tried: list[complex] = []
+
+    def untried(roots: list[complex]) -> list[complex]:
+        return [r for r in roots if not any(abs(r - t) < 1e-9 * abs(r) for t in tried)]
+
+    for _ in range(2 * (fit.poles.size + fit.zeros.size)):
+        narrow = untried(_narrow(fit, df))
+        cands = narrow or untried(_doublets(fit, df))
+        if not cands:
+            break
+        r = cands[0]
+        tried.append(r)
+        kind = "pole" if _is_pole(fit, r) else "zero"
+        alt, how = _without_root(fit, d, r, df)
+        e = holdout_nrmse(alt, ref)
+        what = (f"{kind} pair at {abs(r) / (2 * np.pi):.5g} Hz (bandwidth "
+                f"{_bandwidth_hz(r):.2g} Hz" + (f", below the line spacing {df:.3g} Hz)"
+                                                if narrow else ", a pole-zero doublet)"))
+        if e <= (1 + SUPPORT_TOLERANCE) * max(base, SCORE_FLOOR):
+            notes.append(f"{what} {how}: error {100 * base:.3g} % -> {100 * e:.3g} %")
+            fit, base = alt, min(base, e)
+        elif narrow:
+            notes.append(f"kept the {what}: the data show it (error {100 * base:.3g} % -> "
+                         f"{100 * e:.3g} % without it)")
+    return fit, notes
+
+
 def fit_rational_model(train: FitLines, opts: RationalOptions,
                        validation: FitLines | None = None) -> RationalFit:
-    """Rational fit of ``train`` with the order and delay rules of the module docstring."""
+    """Rational fit of ``train`` with the order, delay and support rules of the module
+    docstring.
+
+    Parameters
+    ----------
+    train : FitLines
+        The lines to fit (and, without ``validation``, to split into even and odd lines).
+    opts : RationalOptions
+        The order (given or automatic) and whether to search a delay.
+    validation : FitLines, optional
+        Held-out lines of another record.
+
+    Returns
+    -------
+    RationalFit
+        Fitted on every line of ``train``; ``validation_nrmse`` is the held-out error of the
+        same structure fitted on the fitting lines; ``order_scan``, ``notes`` and
+        ``warnings`` say what was tried and why.
+
+    Raises
+    ------
+    InputError
+        Too few lines for the order, or every fit of the scan failed.
+    """
     fit_set, val, val_what = _split(train, validation)
-    scan: list[dict[str, float]] = []
     warnings: list[str] = []
+    trials: list[_Trial] = []
+    chosen: _Trial | None
     if opts.order_auto:
         if fit_set.f.size < 16:
             raise InputError("too few lines for an automatic order choice",
                              where="${order}")
-        scan, warnings = _scan(fit_set, val, opts.max_poles or MAX_POLES, opts.progress)
-        chosen = _choose(scan)
-        n_p, n_z = int(chosen["poles"]), int(chosen["zeros"])
+        trials, warnings = _scan(fit_set, val, opts.max_poles or MAX_POLES, opts.progress)
+        chosen = _choose(trials)
     else:
         n_p, n_z = _orders(opts)
         if train.f.size < n_p + n_z + 2:
             raise InputError(f"{train.f.size} lines cannot support {n_p} poles and {n_z} "
                              "zeros", where="${n_poles}")
-    delay, notes = 0.0, []
-    trial = _fit_order(fit_set, n_p, n_z) if fit_set.f.size >= n_p + n_z + 2 else None
-    v0 = _score(trial, val) if trial is not None else None
-    if opts.estimate_delay and trial is not None and v0 is not None:
-        if opts.progress is not None:
-            opts.progress("delay search", 0, 1)
-        t = _delay_search(fit_set, n_p, n_z, trial)
-        with_delay = _fit_order(fit_set, n_p, n_z, t, trial.poles)
-        v1 = _score(with_delay, val)
-        if opts.progress is not None:
-            opts.progress("delay search", 1, 1)
-        keep = t > 0 and v1 < (1 - DELAY_MARGIN) * v0
-        notes.append(f"delay search: {t * 1e6:.4g} us lowers the validation error from "
-                     f"{100 * v0:.3g} % to {100 * v1:.3g} %: "
-                     + ("kept" if keep else f"not kept (needs a {100 * DELAY_MARGIN:g} % gain)"))
-        if keep:
-            delay, trial, v0 = t, with_delay, v1
-    fit = _fit_order(train, n_p, n_z, delay, trial.poles if trial is not None else None)
-    fit.order_scan = scan
+        chosen = _trial(fit_set, val, n_p, n_z) if fit_set.f.size >= n_p + n_z + 2 else None
+    notes: list[str] = []
+    scan_rows = list(trials)
+    if chosen is not None and opts.estimate_delay:
+        chosen, delayed, note = _with_delay_candidates(
+            fit_set, val, chosen, trials, opts.order_auto, delay_bound(train), opts.progress)
+        scan_rows += delayed
+        notes.append(note)
+    df = line_spacing(train.f)
+    if chosen is not None:
+        # the validated structure, reduced to what the (fitting) lines support
+        pruned, prune_notes = supported_model(chosen.fit, fit_set, line_spacing(fit_set.f),
+                                              val)
+        notes += [f"held-out fit: {n}" for n in prune_notes]
+        n_p, n_z, delay = pruned.poles.size, pruned.zeros.size, chosen.delay
+        poles0: NDArray[np.complex128] | None = pruned.poles
+        held_out = holdout_nrmse(pruned, val)
+    else:
+        delay, poles0, held_out = 0.0, None, None
+    fit = _fit_order(train, n_p, n_z, delay, poles0)
+    fit, final_notes = supported_model(fit, train, df)
+    notes += final_notes
+    fit.order_scan = [{"poles": t.n_poles, "zeros": t.n_zeros,
+                       "fit_nrmse": t.fit.quality.nrmse, "validation_nrmse": t.holdout,
+                       "delay_s": t.delay} for t in scan_rows]
     fit.warnings = warnings
     fit.notes = notes
     if validation is not None:
-        fit.validation_nrmse = fit_quality(validation.h, fit.response(validation.f)).nrmse
-    elif trial is not None:
-        fit.validation_nrmse = fit_quality(val.h, trial.response(val.f)).nrmse
-    fit.method += (f" (order auto: {n_p} poles by validation on {val_what})" if opts.order_auto
-                   else "")
+        fit.validation_nrmse = holdout_nrmse(fit, validation)
+    else:
+        fit.validation_nrmse = held_out
+    fit.method += (f" (order auto: {chosen.n_poles if chosen else n_p} poles by validation "
+                   f"on {val_what})" if opts.order_auto else "")
     fit.notes.append(f"validation on {val_what}")
     return fit

@@ -110,7 +110,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
     out["sweep"] = csv_text(["t", "u", "y"], np.column_stack([t, u, y]))
     timings["measure"] = time.perf_counter() - s
     s = mark("identify")
-    ident = identify(TimeSeries(fs, u, y), IdentifyOptions(fmin=10, fmax=5000))
+    ident = identify(TimeSeries(fs, u, y), IdentifyOptions(model="fts3", fmin=10, fmax=5000))
     out["plant"] = with_provenance(ident.artefact, make_provenance(
         command, digests={str(root / "sweep.csv"): _sha(out["sweep"])}))
     plant_digest = {str(root / "plant.json"): _sha(dumps_artefact(out["plant"]))}

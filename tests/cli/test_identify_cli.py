@@ -24,12 +24,12 @@ def sweep(tmp_path_factory):
 
 def test_chain_excite_simulate_identify(sweep):
     out = sweep / "plant.json"
-    r = run_fts("identify", str(sweep / "sweep.csv"), "--fmin", "10", "--fmax", "5000", "-o",
-                str(out), "--plot", str(sweep / "bode.png"))
+    r = run_fts("identify", str(sweep / "sweep.csv"), "--model", "fts3", "--fmin", "10",
+                "--fmax", "5000", "-o", str(out), "--plot", str(sweep / "bode.png"))
     assert r.code == 0, r.stderr
     assert "f0" in r.stderr and r.stdout == ""
     p = json.loads(out.read_text())
-    assert p["schema"] == "fts.plant/2" and p["model"]["structure"] == "fts3"
+    assert p["schema"] == "fts.plant/3" and p["model"]["structure"] == "fts3"
     assert p["model"]["params"]["f0_hz"] == pytest.approx(3215, rel=0.002)
     assert {"nrmse", "param_std", "warnings"} <= set(p["fit"])
     assert len(p["frf"]["freq_hz"]) == len(p["frf"]["coherence"])
@@ -42,8 +42,8 @@ def test_output_unit_conversion(sweep, tmp_path: Path):
     data[:, 2] *= 1e6
     p = tmp_path / "um.csv"
     np.savetxt(p, data, delimiter=",", header="t,u,y", comments="", fmt="%.10g")
-    r = run_fts("identify", str(p), "--output-unit", "um", "--fmin", "10", "--fmax", "5000",
-                "--json", "-o", str(tmp_path / "p.json"))
+    r = run_fts("identify", str(p), "--output-unit", "um", "--model", "fts3", "--fmin", "10",
+                "--fmax", "5000", "--json", "-o", str(tmp_path / "p.json"))
     assert r.code == 0, r.stderr
     assert json.loads(r.stdout)["model"]["params"]["gain"] == pytest.approx(1.1013e-6, rel=0.02)
 

@@ -123,7 +123,7 @@ def test_library_warnings_are_written_into_the_artefact(tmp_path: Path, monkeypa
     assert r.stderr.count(text) == 1 and "divide by zero" not in r.stderr
     assert json.loads((tmp_path / "c.json").read_text())["warnings"].count(text) == 1
 
-    monkeypatch.setattr(ident_mod, "_fit_fts3_model", _noisy(ident_mod._fit_fts3_model))
+    monkeypatch.setattr(ident_mod, "_all_candidates", _noisy(ident_mod._all_candidates))
     f = np.geomspace(100, 10e3, 200)
     h = 1.0 / (1 - (f / 3000) ** 2 + 2j * 0.02 * f / 3000)
     np.savetxt(tmp_path / "frf.csv", np.column_stack([f, h.real, h.imag]), delimiter=",",

@@ -36,6 +36,7 @@ def sweep():
 def _fit(plant, u, seed, hysteresis=0.0, **kw):
     y, _ = simulate_measurement(plant, u, FS, noise=0.005, noise_relative=True,
                                 hysteresis=hysteresis, seed=seed)
+    kw.setdefault("model", "fts3")  # these tests are of the Eq. 8 fit itself
     return identify(TimeSeries(FS, u, y), IdentifyOptions(fmin=10, fmax=5000, **kw))
 
 
@@ -80,8 +81,9 @@ def test_round_trip_with_hysteresis(plant, sweep):
 
 
 def test_no_delay_option(plant, sweep):
+    """The plant's own delay fixed at 0: the model's delay is the DAQ hold's half sample."""
     r = _fit(plant, sweep[1], 0, estimate_delay=False)
-    assert r.artefact.model.delay_s == 0.0
+    assert r.artefact.model.delay_s == r.artefact.model.hold_delay_s == 0.5 / FS
 
 
 def test_periodic_multisine_detected_and_averaged(plant):
@@ -90,7 +92,7 @@ def test_periodic_multisine_detected_and_averaged(plant):
     y, _ = simulate_measurement(plant, u, FS, noise=0.01, noise_relative=True, seed=3)
     est = estimate_frf(u, y, FS, skip_periods=1)
     assert est.method == "periodic" and est.n_averages == 5 and est.variance is not None
-    r = identify(TimeSeries(FS, u, y), IdentifyOptions(skip_periods=1))
+    r = identify(TimeSeries(FS, u, y), IdentifyOptions(model="fts3", skip_periods=1))
     assert r.artefact.model.params.f0_hz == pytest.approx(3215, rel=0.002)
 
 

@@ -69,8 +69,9 @@ def test_daisy_robot_arm_with_defaults(tmp_path: Path):
     np.savetxt(csv, np.column_stack([np.arange(n), u, y]), delimiter=",", header="t,u,y",
                comments="")
     out = tmp_path / "plant.json"
+    # the input is a measured reaction torque, not a DAQ's held command: no hold to take out
     r = run_fts("identify", str(csv), "--model", "rational", "--order", "auto",
-                "--output-unit", "m", "-o", str(out))
+                "--output-unit", "m", "--hold", "none", "-o", str(out))
     assert r.code == 0, r.stderr
     assert "periodic FRF (1 averages)" in r.stderr and "separate cluster" in r.stderr
     plant = load_artefact(out, "plant")
@@ -154,7 +155,7 @@ def test_noise_free_one_period_and_an_input_offset(tmp_path: Path):
         np.savetxt(csv, np.column_stack([np.arange(n) / fs, uu, y]), delimiter=",",
                    header="t,u,y", comments="")
         r = run_fts("identify", str(csv), "--model", "rational", "--order", "auto",
-                    "-o", str(tmp_path / f"{name}.json"))
+                    "--hold", "none", "-o", str(tmp_path / f"{name}.json"))
         assert r.code == 0, r.stderr
         plant = load_artefact(tmp_path / f"{name}.json", "plant")
         f = np.asarray(plant.frf.freq_hz)
@@ -196,7 +197,8 @@ def test_rational_default_not_stuck_in_a_local_minimum():
     u = _odd_multisine(n, np.arange(1, n // 4, 2), rng)
     y = _periodic_record(u, fs)
     y = y + 0.01 * np.std(y) * rng.standard_normal(n)
-    r = identify(TimeSeries(fs, u, y), IdentifyOptions(model="rational", order_auto=True))
+    r = identify(TimeSeries(fs, u, y), IdentifyOptions(model="rational", order_auto=True,
+                                                       hold="none"))
     f = np.asarray(r.artefact.frf.freq_hz)
     m = model_tf(r.artefact.model).response_hz(f)
     assert np.linalg.norm(m - _plant(f)) / np.linalg.norm(_plant(f)) < 0.003
@@ -227,8 +229,11 @@ def test_high_snr_chirp_uses_only_its_swept_band(model):
                for s in r.artefact.fit.screened)
     f = np.asarray(r.artefact.frf.freq_hz)
     assert f.max() < 2100
-    zz = np.exp(2j * np.pi * f / fs)
-    true = np.array([(C @ np.linalg.solve(z * np.eye(3) - A, B))[0, 0] + D[0, 0] for z in zz])
+    # the record is the plant behind a zero-order hold (dlsim of its exact ZOH equivalent):
+    # identify takes the hold out, so the model is the continuous plant with the hold's
+    # half sample of delay
+    s = 2j * np.pi * f
+    true = np.polyval(num, s) / np.polyval(den, s) * np.exp(-s * 0.5 / fs)
     m = model_tf(r.artefact.model).response_hz(f)
     assert np.linalg.norm(m - true) / np.linalg.norm(true) < 0.003
 
@@ -241,9 +246,14 @@ def test_fts3_outside_the_data_band_names_the_data_not_the_band_flags(tmp_path: 
     csv = tmp_path / "low.csv"
     np.savetxt(csv, np.column_stack([f, h.real, h.imag]), delimiter=",",
                header="freq_hz,re,im", comments="")
-    r = run_fts("identify", str(csv), "-o", str(tmp_path / "p.json"))
+    r = run_fts("identify", str(csv), "--model", "fts3", "-o", str(tmp_path / "p.json"))
     assert r.code == 2 and r.stderr.count("\n") == 1
     assert r.stderr.startswith(f"fts: error: {csv}: the data's excited band")
     assert "--model rational" in r.stderr and not (tmp_path / "p.json").exists()
-    r = run_fts("identify", str(csv), "--fmax", "400", "-o", str(tmp_path / "p.json"))
+    r = run_fts("identify", str(csv), "--model", "fts3", "--fmax", "400", "-o",
+                str(tmp_path / "p.json"))
     assert r.code == 2 and "--fmin/--fmax" in r.stderr
+    # the default does not need the resonance in the band: it says why fts3 was not fitted
+    r = run_fts("identify", str(csv), "-o", str(tmp_path / "p.json"))
+    assert r.code == 0, r.stderr
+    assert "fts3 (Eq. 8) not fitted" in " ".join(r.stderr.split())

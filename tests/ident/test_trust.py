@@ -130,7 +130,7 @@ def test_delay_recovered_and_zero_delay_kept_at_zero():
     assert r.artefact.model.delay_s == pytest.approx(50e-6, rel=0.02)
     r0 = identify(FrfTable(f, h0), opts)
     assert r0.artefact.model.delay_s == 0.0
-    assert any("not kept" in n for n in r0.artefact.fit.notes)
+    assert any("not kept" in n or "none improves" in n for n in r0.artefact.fit.notes)
 
 
 def test_fractional_sample_delay_no_false_nonlinearity_warning():
@@ -235,9 +235,10 @@ def test_validate_option_and_units_from_header(tmp_path: Path):
                    header="t,u,y_um", comments="", fmt="%.10g")
     out = tmp_path / "p.json"
     r = run_fts("identify", str(tmp_path / "a.csv"), "--validate", str(tmp_path / "b.csv"),
-                "--fmin", "10", "--fmax", "5000", "-o", str(out))
+                "--model", "fts3", "--fmin", "10", "--fmax", "5000", "-o", str(out))
     assert r.code == 0, r.stderr
-    assert "taken from its name" in r.stderr and "NRMSE (validation)" in r.stderr
+    assert "taken from its name" in r.stderr and "held-out NRMSE" in r.stderr
+    assert "the validation data" in " ".join(r.stderr.split())
     p = load_artefact(out, "plant")
     assert p.model.params.gain == pytest.approx(1.1013e-6, rel=0.02)
     assert any("um" in n for n in p.fit.notes)
@@ -246,7 +247,8 @@ def test_validate_option_and_units_from_header(tmp_path: Path):
                fmt="%.10g")
     r = run_fts("identify", str(tmp_path / "c.csv"), "--fmin", "10", "--fmax", "5000", "-o",
                 str(tmp_path / "q.json"))
-    assert r.code == 0 and "is the output in um? give --output-unit" in " ".join(r.stderr.split())
+    assert r.code == 0 and "is the output in um? give the output unit (--output-unit)" in \
+        " ".join(r.stderr.split())
 
 
 @pytest.mark.parametrize("args, needle", [

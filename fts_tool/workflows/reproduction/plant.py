@@ -43,7 +43,7 @@ def _recovered(plant: Any, hysteresis: float) -> Any:
     _, u = chirp(10, 5000, 2.0, fs, 1.0)
     y, _ = simulate_plant_measurement(plant, u, fs, noise=0.005, noise_relative=True,
                                       hysteresis=hysteresis, seed=0)
-    r = identify(TimeSeries(fs, u, y), IdentifyOptions(fmin=10, fmax=5000))
+    r = identify(TimeSeries(fs, u, y), IdentifyOptions(model="fts3", fmin=10, fmax=5000))
     assert r.artefact.model is not None and r.artefact.model.params is not None
     return r.artefact.model
 

@@ -1,0 +1,211 @@
+"""`fts identify` defaults on every real data set in ../shared/data (issue 23).
+
+For each set, the model `identify` writes with no modelling option is scored on held-out data
+by this script's own numpy code, beside the best fixed order of the same code
+(`model="rational", n_poles=n`, n = 2 ... 40) scored the same way:
+
+- CubeSpec FSM (fine steering mirror), 100/200/300 mV, each of the 9 channels given as an
+  FRF (the train record's MIMO estimate G = Y U^-1): held out, the test record's FRF on its
+  excited lines.
+- DaISy robot arm (one period of a multisine, 1024 samples): the tool is given the even
+  lines of the record's DFT ratio as an FRF; held out, the odd lines.
+- Motor bench (KU Leuven, FdiTools data), Schroeder multisine A, current -> motor angle and
+  current -> load angle, as time series (20 periods): held out, record B's FRF (a random
+  odd-odd multisine) on the lines its reference current excites (its measured current
+  also carries distortion 20-40 dB down on the other lines).
+
+Reported per case, in two metrics computed here (the plain NRMSE, and the NRMSE weighted by
+the inverse smoothed magnitude that identify chooses on): the default's held-out error, the
+best fixed order's, their ratio (acceptance: <= 1.2), the default's structure, poles, delay, and any pole or zero whose
+-3 dB bandwidth is below the line spacing (acceptance: none unless kept as a feature the
+data show), and the wall time of the default.
+
+Run: python benchmarks/identify_defaults.py [--sets fsm,daisy,motor] [--levels 100mV,...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+sys.path.insert(0, str(ROOT))
+
+
+def nrmse(h: np.ndarray, m: np.ndarray) -> float:
+    return float(np.linalg.norm(h - m) / np.linalg.norm(h))
+
+
+def fsm_frf(level: str, kind: str, out: int, inp: int, floor_db: float
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """G_out,in by numpy alone: per group of 3 orthogonal experiments, last period,
+    G = Y U^-1 per line; groups averaged; lines <= 3000 Hz."""
+    d = DATA / "fsm" / "data"
+    u, y = np.load(d / f"u_{level}_{kind}.npy"), np.load(d / f"y_{level}_{kind}.npy")
+    f = np.fft.rfftfreq(u.shape[0], 1 / 6400.0)
+    gs, keep_all = [], None
+    for g in range(u.shape[2] // 3):
+        U = np.fft.rfft(u[:, :, 3 * g:3 * g + 3, -1], axis=0)
+        Y = np.fft.rfft(y[:, :, 3 * g:3 * g + 3, -1], axis=0)
+        p = np.sum(np.abs(U) ** 2, axis=(1, 2))
+        keep = p > 10 ** (-floor_db / 10) * p.max()
+        keep[0] = False
+        G = np.full((f.size, 3, 3), np.nan, complex)
+        G[keep] = np.einsum("koe,kei->koi", Y[keep], np.linalg.inv(U[keep]))
+        gs.append(G[:, out, inp])
+        keep_all = keep if keep_all is None else keep_all & keep
+    h = np.mean(gs, axis=0)
+    sel = keep_all & (f <= 3000)
+    return f[sel], h[sel]
+
+
+def periodic_frf(u: np.ndarray, y: np.ndarray, period: int, skip: int) -> tuple[np.ndarray, ...]:
+    """Mean over periods of Y / mean U at the excited lines, by numpy alone: within 40 dB of
+    the largest line and, with several periods, the input's periodic part 20 dB above the
+    noise of its mean (a measured input carries noise on every line)."""
+    n = u.size // period
+    Up = np.fft.rfft(u[skip * period:n * period].reshape(n - skip, period), axis=1)
+    U = Up.mean(0)
+    Y = np.fft.rfft(y[skip * period:n * period].reshape(n - skip, period), axis=1).mean(0)
+    k = np.arange(U.size)
+    exc = (np.abs(U) >= 1e-2 * np.abs(U[1:]).max()) & (k > 0)
+    if n - skip >= 2:
+        noise = np.sum(np.abs(Up - U) ** 2, axis=0) / (n - skip - 1) / (n - skip)
+        exc &= np.abs(U) ** 2 >= 100 * noise
+    return k[exc], Y[exc] / U[exc]
+
+
+def _narrow(tf, df: float) -> int:
+    roots = np.concatenate([tf.poles, tf.zeros])
+    roots = roots[roots.imag > 0]
+    return int(np.count_nonzero(np.abs(roots.real) / np.pi < df))
+
+
+def rel_nrmse(h: np.ndarray, m: np.ndarray) -> float:
+    """NRMSE weighted by 1/|H| smoothed (running median over 1 % of the lines), floored at a
+    tenth of its median: written here from its definition, independently of fts."""
+    from scipy.ndimage import median_filter
+
+    mag = np.abs(h)
+    size = max(5, mag.size // 100) | 1
+    sm = median_filter(mag, size=min(size, mag.size), mode="nearest")
+    w = 1 / np.maximum(sm, 0.1 * np.median(sm))
+    return float(np.linalg.norm(w * (h - m)) / np.linalg.norm(w * h))
+
+
+def _score(result, f_val: np.ndarray, h_val: np.ndarray) -> tuple[float, float]:
+    from fts_tool.systems import model_tf
+
+    m = model_tf(result.artefact.model).response_hz(f_val)
+    return nrmse(h_val, m), rel_nrmse(h_val, m)
+
+
+def _row(name: str, data, f_val: np.ndarray, h_val: np.ndarray, df: float,
+         orders: range) -> dict:
+    from fts_tool.ident.identify import IdentifyOptions, identify
+    from fts_tool.systems import model_tf
+
+    t0 = time.perf_counter()
+    auto = identify(data)
+    wall = time.perf_counter() - t0
+    tf = model_tf(auto.artefact.model)
+    e_auto, r_auto = _score(auto, f_val, h_val)
+    fixed, fixed_rel = {}, {}
+    for n in orders:
+        try:
+            r = identify(data, IdentifyOptions(model="rational", n_poles=n))
+        except Exception as err:  # noqa: BLE001 (a failed fixed order is just not a candidate)
+            print(f"  {name}: {n} poles failed: {err}", file=sys.stderr)
+            continue
+        fixed[n], fixed_rel[n] = _score(r, f_val, h_val)
+    best = min(fixed, key=fixed.get)
+    best_rel = min(fixed_rel, key=fixed_rel.get)
+    fit = auto.artefact.fit
+    row = {"case": name, "default": e_auto, "best_fixed": fixed[best], "best_order": best,
+           "ratio": e_auto / fixed[best], "default_rel": r_auto,
+           "best_fixed_rel": fixed_rel[best_rel], "ratio_rel": r_auto / fixed_rel[best_rel],
+           "structure": auto.artefact.model.structure,
+           "poles": len(tf.poles), "delay_us": auto.artefact.model.delay_s * 1e6,
+           "narrow": _narrow(tf, df), "flags": len(fit.flags), "wall_s": wall,
+           "reported": fit.validation_nrmse}
+    print(f"{name:22s} plain: default {100 * e_auto:6.2f} % best fixed {100 * fixed[best]:6.2f} "
+          f"% ({best:2d}) ratio {row['ratio']:.2f} | relative: {100 * r_auto:6.2f} % vs "
+          f"{100 * fixed_rel[best_rel]:6.2f} % ({best_rel:2d}) ratio {row['ratio_rel']:.2f} | "
+          f"{row['structure']:8s} {row['poles']:2d} poles delay {row['delay_us']:7.1f} us "
+          f"narrow {row['narrow']} flags {row['flags']} {wall:5.1f} s", flush=True)
+    return row
+
+
+def fsm(levels: list[str]) -> list[dict]:
+    from fts_tool.io import FrfTable
+
+    rows = []
+    for level in levels:
+        for o in range(3):
+            for i in range(3):
+                f, h = fsm_frf(level, "train", o, i, 80.0)
+                ft, ht = fsm_frf(level, "test", o, i, 40.0)
+                rows.append(_row(f"fsm {level} {o + 1}<-{i + 1}", FrfTable(f, h), ft, ht,
+                                 float(np.median(np.diff(f))), range(8, 41, 4)))
+    return rows
+
+
+def daisy() -> list[dict]:
+    from fts_tool.io import FrfTable
+
+    d = np.loadtxt(DATA / "daisy" / "robot_arm.csv", delimiter=",", skiprows=1)
+    k, h = periodic_frf(d[:, 0], d[:, 1], d.shape[0], 0)
+    odd = k % 2 == 1  # an odd multisine: the even lines are the measured input's distortion
+    k, h = k[odd], h[odd]
+    f = k / d.shape[0]  # cycles per sample (fs = 1)
+    return [_row("daisy robot arm", FrfTable(f[::2], h[::2]), f[1::2], h[1::2],
+                 2 * float(np.median(np.diff(f))), range(2, 21, 2))]
+
+
+def motor() -> list[dict]:
+    from fts_tool.io import TimeSeries
+
+    a = np.load(DATA / "motorbench" / "motorbench_multisineA.npz")
+    b = np.load(DATA / "motorbench" / "motorbench_multisineB.npz")
+    fs, p = float(a["fs"]), int(a["period_samples"])
+    rows = []
+    ref = np.abs(np.fft.rfft(b["iq_ref_A"][:p]))
+    designed = np.flatnonzero(ref >= 1e-2 * ref[1:].max())  # B's lines, from its reference
+    designed = designed[designed > 0]
+    for out in ("theta_motor_rad", "theta_load_rad"):
+        kb, hb = periodic_frf(b["iq_A"], b[out], p, 1)
+        on = np.isin(kb, designed)
+        kb, hb = kb[on], hb[on]
+        data = TimeSeries(fs, a["iq_A"].astype(float), a[out].astype(float), None, "A", "rad")
+        rows.append(_row(f"motor bench {out.split('_')[1]}", data, kb * fs / p, hb, fs / p,
+                         range(2, 13, 2)))
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sets", default="fsm,daisy,motor")
+    ap.add_argument("--levels", default="100mV,200mV,300mV")
+    args = ap.parse_args()
+    rows = []
+    sets = args.sets.split(",")
+    if "daisy" in sets:
+        rows += daisy()
+    if "motor" in sets:
+        rows += motor()
+    if "fsm" in sets:
+        rows += fsm(args.levels.split(","))
+    worst = max(r["ratio"] for r in rows)
+    worst_rel = max(r["ratio_rel"] for r in rows)
+    print(f"worst ratio {worst:.2f} plain, {worst_rel:.2f} relative (limit 1.2); narrow roots "
+          f"{sum(r['narrow'] for r in rows)}; flagged {sum(r['flags'] > 0 for r in rows)} of "
+          f"{len(rows)}")
+
+
+if __name__ == "__main__":
+    main()
