@@ -13,7 +13,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import InputError
-from .lti import ForceLoopPlant, SingleDof, Tf, check_interlacing, single_dof_plant
+from .lti import (
+    ForceLoopPlant,
+    RepetitiveFilters,
+    SingleDof,
+    Tf,
+    check_interlacing,
+    single_dof_plant,
+)
 
 if TYPE_CHECKING:
     import control
@@ -29,6 +36,8 @@ __all__ = [
     "block_model",
     "force_loop_plant",
     "single_dof",
+    "repetitive_filters",
+    "repetitive_tf",
 ]
 
 
@@ -94,3 +103,27 @@ def force_loop_plant(plant: Plant) -> ForceLoopPlant:
     frc = model_tf(plant.force_model)
     check_interlacing(frc)
     return ForceLoopPlant(model_tf(plant.model), frc)
+
+
+def repetitive_filters(controller: Controller) -> RepetitiveFilters:
+    """The plug-in repetitive controller of a controller artefact as
+    :class:`fts_tool.lti.RepetitiveFilters` (an error if it has none)."""
+    rc = controller.repetitive
+    if rc is None or controller.discrete is None:
+        raise InputError("expected a repetitive controller ('repetitive') and discrete blocks",
+                         where="${controller}")
+    return RepetitiveFilters(float(controller.discrete.sample_rate_hz), rc.period_samples,
+                             np.asarray(rc.q_taps, float),
+                             np.asarray(rc.interpolation_taps, float),
+                             np.asarray(rc.learning_taps, float), rc.learning_lead_samples,
+                             rc.learning_gain)
+
+
+def repetitive_tf(controller: Controller) -> control.TransferFunction:
+    """The repetitive controller W(z) = k L G / (1 - G) from the measured error e = r - y to
+    the correction w added to the reference, as a discrete ``control.TransferFunction``
+    (``dt`` = the sample period; order about N, the period in samples)."""
+    import control
+
+    w = repetitive_filters(controller).transfer()
+    return control.tf(w.num, w.den, w.dt)

@@ -1,9 +1,10 @@
-"""The controller artefact ``fts.controller/3``.
+"""The controller artefact ``fts.controller/4``.
 
 C(s) in ``feedback`` maps the tracking error (plant output units) to the command (plant input
 units); the strategy-specific blocks (PID gains, DOB, feedforward, IFF damping loop, tracking
 controller), their discrete realisation, the figures predicted at design time and the design
-specs are typed records.
+specs are typed records. Version 4 (issue 26) adds the optional plug-in repetitive
+controller (``repetitive``).
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ __all__ = [
     "PidSpecs",
     "IffSpecs",
     "Specs",
+    "RepetitiveCheck",
+    "RepetitiveDesign",
     "Controller",
 ]
 
@@ -389,10 +392,79 @@ class IffSpecs(Frozen):
 Specs = Annotated[PidSpecs | IffSpecs, Field(discriminator="strategy")]
 
 
-class Controller(Artefact):
-    """``fts.controller/3``: C(s) from tracking error (plant output units) to command."""
+class RepetitiveCheck(Frozen):
+    """The stability condition max |Q H (1 - k L T)| on one plant's model or measured FRF."""
 
-    schema_: Literal["fts.controller/3"] = Field("fts.controller/3", alias="schema")
+    plant: str
+    data: Literal["model", "frf"]
+    worst: float = Field(ge=0, description="largest value of the condition on the grid")
+    worst_hz: float = Field(json_schema_extra=unit("Hz"))
+    points: int = Field(ge=1, description="grid points checked")
+    up_to_hz: float = Field(json_schema_extra=unit("Hz"), description="where the data stop "
+                            "(the Nyquist frequency for a model, the last line of an FRF)")
+    above_band_bound: float | None = Field(
+        None, description="FRF only: the bound |Q H| (1 + k |L| max|T|) above the FRF's band")
+    passed: bool
+
+
+class RepetitiveDesign(Frozen):
+    """A plug-in repetitive controller, w = Q z^-N (w + k L e), added to the reference of the
+    feedback and the feedforward (e = r - y measured); :mod:`fts_tool.lti.repetitive` has the
+    convention of the taps.
+
+    ``q_taps`` Q(z) = sum_i q_i z^(m - i) (zero phase, 2m + 1 taps); ``interpolation_taps``
+    the fractional part of N ([1] for an integer N, else the 4 cubic Lagrange taps over
+    whole delays N_i - 1 .. N_i + 2); the delay line applies G = Q H =
+    sum_j g_j z^-(delay_offset_samples + j), g = q * h; ``learning_taps``
+    L(z) = sum_i l_i z^(learning_lead_samples - i).
+    """
+
+    injection: Literal["reference"] = Field("reference", description="the correction w is "
+                                            "added to the reference the feedback and the "
+                                            "feedforward see")
+    frequency_hz: float = Field(gt=0, json_schema_extra=unit("Hz"),
+                                description="revolution frequency F")
+    period_samples: float = Field(gt=0, description="N = fs/F, possibly not an integer")
+    delay_offset_samples: int = Field(ge=1)
+    interpolation: Literal["none", "lagrange3"]
+    interpolation_taps: list[float] = Field(min_length=1)
+    q_cutoff_hz: float = Field(gt=0, json_schema_extra=unit("Hz"), description="|Q| = 1/2")
+    q_cutoff_from: Literal["given", "auto"]
+    q_passband_hz: float = Field(ge=0, json_schema_extra=unit("Hz"),
+                                 description="|1 - Q| <= 0.01 up to here")
+    q_taps: list[float] = Field(min_length=1)
+    learning_gain: float = Field(gt=0, lt=2)
+    learning_lead_samples: int = Field(ge=0)
+    learning_taps: list[float] = Field(min_length=1)
+    learning_from: Literal["model", "frf"]
+    learning_plant: str
+    margin: float = Field(ge=0, le=0.9, description="the condition must stay <= 1 - margin")
+    worst_condition: float = Field(ge=0)
+    worst_hz: float = Field(json_schema_extra=unit("Hz"))
+    checks: list[RepetitiveCheck]
+    memory_doubles: int = Field(ge=1, description="numbers kept between samples (delay line, "
+                                "last errors, last corrections)")
+    notes: list[str] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _shape(self) -> RepetitiveDesign:
+        if len(self.q_taps) % 2 != 1:
+            raise ValueError(f"expected an odd number of Q taps (zero phase), found "
+                             f"{len(self.q_taps)}")
+        n = len(self.interpolation_taps)
+        if n != (1 if self.interpolation == "none" else 4):
+            raise ValueError(f"expected {'1' if self.interpolation == 'none' else '4'} "
+                             f"interpolation taps for {self.interpolation!r}, found {n}")
+        if self.delay_offset_samples <= self.learning_lead_samples:
+            raise ValueError(f"expected the delay offset ({self.delay_offset_samples}) to "
+                             f"exceed the learning lead ({self.learning_lead_samples})")
+        return self
+
+
+class Controller(Artefact):
+    """``fts.controller/4``: C(s) from tracking error (plant output units) to command."""
+
+    schema_: Literal["fts.controller/4"] = Field("fts.controller/4", alias="schema")
     strategy: Literal["custom", "pid", "iff"] = "custom"
     plant_units: SignalUnits | None = None
     feedback: TransferFunctionData
@@ -407,4 +479,5 @@ class Controller(Artefact):
     predicted: Predicted | None = None
     specs: Specs | None = None
     solver: SolverRecord | None = None
+    repetitive: RepetitiveDesign | None = None
     warnings: list[str] = Field(default_factory=list)

@@ -2,7 +2,8 @@
 
 ``fts.plant/1`` is ``fts.plant/2`` without its optional additions, ``fts.controller/2``
 differs from version 3 only by optional records, and ``fts.report/2`` held one plant's metrics
-where version 3 holds a list of plants. ``fts.controller/1`` and
+where version 3 holds a list of plants; version 4 of both only adds optional records (the
+repetitive controller, the periodic scenario). ``fts.controller/1`` and
 ``fts.report/1`` stored their specs, metrics and settings as free
 dictionaries; version 2 types them. The upgrade maps the old keys onto the typed records and
 drops what version 2 no longer carries, so an old file loads as the current model.
@@ -14,8 +15,9 @@ import copy
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["UPGRADES", "upgrade_controller_v1", "upgrade_controller_v2", "upgrade_report_v1",
-           "upgrade_report_v2", "upgrade_plant_v1"]
+__all__ = ["UPGRADES", "upgrade_controller_v1", "upgrade_controller_v2",
+           "upgrade_controller_v3", "upgrade_report_v1", "upgrade_report_v2", "upgrade_report_v3",
+           "upgrade_plant_v1"]
 
 _PID_SPECS = ("gain_margin", "phase_margin_deg", "crossover_hz", "derivative_pole_rad_s",
               "dob_cutoff_hz", "ff_cutoff_hz", "sample_rate_hz", "grid_points", "design_on",
@@ -66,6 +68,14 @@ def upgrade_controller_v2(data: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def upgrade_controller_v3(data: dict[str, Any]) -> dict[str, Any]:
+    """``fts.controller/3`` -> ``fts.controller/4``: version 4 only adds the optional
+    repetitive controller (issue 26)."""
+    d = copy.deepcopy(data)
+    d["schema"] = "fts.controller/4"
+    return d
+
+
 def _loop(m: dict[str, Any]) -> dict[str, Any]:
     out = _pick(m, _LOOP_KEYS)
     out["crossings"] = m.get("all_crossings", {"gain_crossovers_hz": [], "phase_margins_deg": [],
@@ -113,6 +123,14 @@ def upgrade_report_v2(data: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def upgrade_report_v3(data: dict[str, Any]) -> dict[str, Any]:
+    """``fts.report/3`` -> ``fts.report/4``: version 4 only adds the optional periodic
+    scenario's metrics (issue 26)."""
+    d = copy.deepcopy(data)
+    d["schema"] = "fts.report/4"
+    return d
+
+
 def upgrade_plant_v1(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.plant/1`` -> ``fts.plant/2``: every version-2 addition (``model.zpk`` and the
     identification record in ``fit``) is optional, so a version-1 file keeps its meaning: its
@@ -126,7 +144,9 @@ def upgrade_plant_v1(data: dict[str, Any]) -> dict[str, Any]:
 UPGRADES: dict[tuple[str, int], Callable[[dict[str, Any]], dict[str, Any]]] = {
     ("controller", 1): upgrade_controller_v1,
     ("controller", 2): upgrade_controller_v2,
+    ("controller", 3): upgrade_controller_v3,
     ("report", 1): upgrade_report_v1,
     ("report", 2): upgrade_report_v2,
+    ("report", 3): upgrade_report_v3,
     ("plant", 1): upgrade_plant_v1,
 }

@@ -16,8 +16,8 @@ __all__ = ["SCHEMAS", "readable_versions"]
 SCHEMAS: dict[str, tuple[int, type[BaseModel]]] = {
     "mechanism": (1, Mechanism),
     "plant": (2, Plant),
-    "controller": (3, Controller),
-    "report": (3, Report),
+    "controller": (4, Controller),
+    "report": (4, Report),
 }
 
 

@@ -1,4 +1,4 @@
-"""The verification report ``fts.report/3``: checks, the figures they were taken from (one
+"""The verification report ``fts.report/4``: checks, the figures they were taken from (one
 record per plant verified), the stability of every exported block, and the settings of the
 run.
 
@@ -7,6 +7,9 @@ sampled loop with the discrete blocks, the exact ZOH equivalent of the plant and
 computation delay), with the continuous design loop reported beside them; a check names its
 plant and says whether it is a user requirement or a default sanity gate; tracking records say
 whether the simulation diverged or saturated and give step metrics.
+
+Version 4 (issue 26) adds the optional periodic scenario: per configuration, the error per
+revolution, the steady state and the form error of the machined surface (``periodic``).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ __all__ = [
     "LoopMetrics",
     "ClosedLoopMetrics",
     "TrackingMetrics",
+    "PeriodicMetrics",
     "Spread",
     "MonteCarloTracking",
     "MonteCarloMetrics",
@@ -134,6 +138,45 @@ class TrackingMetrics(Frozen):
     step: StepMetrics | None = None
 
 
+class PeriodicMetrics(Frozen):
+    """The periodic scenario on one configuration (plant output units).
+
+    Revolution k holds the samples round((k - 1) N) .. round(k N) - 1, N = fs/F. The steady
+    state is the last ``steady_revolutions``; the form error is the machined surface minus
+    the one asked for, y - r, over the steady state: ``form_error_pv_m`` = max - min,
+    ``form_error_rms_m`` = sqrt(mean((y - r)^2)). ``converged_revolution`` is the first
+    revolution from which every revolution's max |error| stays within 1.25 x the steady
+    state's (None: it never does, or the run diverged). ``error_ratio`` (with the repetitive
+    controller) is the steady-state max |error| over that of the same loop without it.
+    """
+
+    reference: Literal["harmonics", "surface"]
+    frequency_hz: float = Field(gt=0, json_schema_extra=unit("Hz"),
+                                description="revolution frequency F")
+    revolution_samples: float = Field(gt=0)
+    revolutions: int = Field(ge=1)
+    steady_revolutions: int = Field(ge=1)
+    harmonics: int | None = Field(None, ge=1)
+    surface: str | None = Field(None, description="name of the surface cut (its tool path "
+                                "is the reference)")
+    feed_m: float | None = Field(None, ge=0, description="radial feed per revolution",
+                                 json_schema_extra=unit("m"))
+    repetitive: bool = Field(description="the plug-in repetitive controller ran")
+    per_revolution_max_abs_error_m: list[float | None]
+    per_revolution_rms_error_m: list[float | None]
+    max_abs_error_m: float | None = Field(None, description="steady state")
+    rms_error_m: float | None = Field(None, description="steady state")
+    form_error_pv_m: float | None = None
+    form_error_rms_m: float | None = None
+    converged_revolution: int | None = Field(None, ge=1)
+    error_ratio: float | None = None
+    u_peak: float | None = Field(None, description="peak command, plant input units")
+    diverged: bool = False
+    saturated_fraction: float | None = None
+    error_growth: float | None = Field(None, description="max |error| of the last revolution "
+                                       "/ of the one before it")
+
+
 class Spread(Frozen):
     """Worst value and percentiles over Monte-Carlo samples."""
 
@@ -185,6 +228,8 @@ class VerifyMetrics(Frozen):
     continuous: dict[str, dict[str, TrackingMetrics]] | None = Field(
         None, description="configuration -> scenario -> errors (continuous, linear)")
     monte_carlo: MonteCarloMetrics | None = None
+    periodic: dict[str, PeriodicMetrics] | None = Field(
+        None, description="configuration -> the periodic scenario (sampled)")
     damping: float | None = Field(None, description="IFF damping loop, first mode")
     damping_loop_stable: bool | None = None
     iff_min_actuator_gain: float | None = None
@@ -244,9 +289,9 @@ class PlantVerification(Frozen):
 
 
 class Report(Artefact):
-    """``fts.report/3``: the outcome of ``fts verify`` on one or more plants."""
+    """``fts.report/4``: the outcome of ``fts verify`` on one or more plants."""
 
-    schema_: Literal["fts.report/3"] = Field("fts.report/3", alias="schema")
+    schema_: Literal["fts.report/4"] = Field("fts.report/4", alias="schema")
     passed: bool
     checks: list[Check]
     plants: list[PlantVerification] = Field(min_length=1)

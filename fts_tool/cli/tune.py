@@ -100,6 +100,13 @@ PLOT = _O(None, "--plot", help="Write the Nyquist (PID) or Bode (IFF) figure (PN
           "suffix).")
 EXPORT_C = _O(None, "--export-c", help="Write a C header with the discrete blocks as "
               "second-order sections.")
+RCF = _O(None, "--repetitive-hz", help="Add a plug-in repetitive controller for a reference "
+         "that repeats at this frequency, Hz (the spindle speed in revolutions per second; "
+         "PID).")
+RCQ = _O(None, "--repetitive-q-cutoff-hz", help="Cut-off of its robustness filter Q, Hz "
+         "(default: the highest that keeps max |Q (1 - k L T)| <= 0.8, from the loop's "
+         "bandwidth down).")
+RCK = _O(0.5, "--repetitive-gain", help="Its learning gain k, in (0, 2).")
 
 
 @app.command("tune")
@@ -123,6 +130,7 @@ def tune_cmd(
     use_frf: bool = USE_FRF, discretization: str = DISCRETIZATION, damping: float = DAMPING,
     classical: bool = CLASSICAL, beta: float = BETA, integral_gain: float = INTEGRAL,
     gain_margin_db: float = GAIN_MARGIN_DB, plot: Path = PLOT, export_c: Path = EXPORT_C,
+    repetitive_hz: float = RCF, repetitive_q_cutoff_hz: float = RCQ, repetitive_gain: float = RCK,
     json_out: bool = JsonOpt, quiet: bool = QuietOpt,
 ) -> None:
     """Synthesise a controller for PLANT (or one for several plants) and write
@@ -135,7 +143,7 @@ def tune_cmd(
         raise InputError(f"unknown strategy {strategy!r}; expected one of: "
                          f"{', '.join(STRATEGIES)}", where="${strategy}")
     refuse_unused(ctx, _unused(strategy, no_dob, no_ff, classical, use_frf,
-                          bool(notch_hz) or auto_notch))
+                          bool(notch_hz) or auto_notch, repetitive_hz))
     outs = OutputSet()
     art_t, json_t = declare_outputs(outs, output or "controller.json", json_out=json_out)
     plot_t = declare_figure(outs, plot) if plot is not None else None
@@ -168,7 +176,7 @@ def tune_cmd(
             sample_rate_hz=50e3 if sample_rate_hz is None else sample_rate_hz,
             discretization=discretization, loop=loop))
     inputs = {"plant" if i == 0 else f"plant_{i + 1}": p for i, p in enumerate(plant)}
-    controller = with_provenance(design.artefact, make_provenance(sys.argv, inputs))
+    controller = with_provenance(_with_rc(ctx, design, targets), make_provenance(sys.argv, inputs))
     text = artefact_json(controller)
     outs.set(art_t, text)
     if json_t is not None:
@@ -193,17 +201,35 @@ def _iff_design(targets: list[Any], options: dict[str, Any]) -> Any:
     return tune_iff(targets[0], **options)
 
 
+RC_OPTIONS = ("repetitive_q_cutoff_hz", "repetitive_gain")
+
+
+def _with_rc(ctx: typer.Context, design: Any, targets: list[Any]) -> Any:
+    """The designed controller, with the plug-in repetitive controller ``--repetitive-hz``
+    asks for (:func:`fts_tool.tuning.repetitive.design_repetitive`)."""
+    a = ctx.params
+    if a["repetitive_hz"] is None:
+        return design.artefact
+    from ..tuning.repetitive import design_repetitive
+
+    return design_repetitive(
+        design.artefact, targets, repetitive_hz=a["repetitive_hz"],
+        repetitive_q_cutoff_hz=a["repetitive_q_cutoff_hz"], repetitive_gain=a["repetitive_gain"],
+        use_frf=a["use_frf"], plant_labels=tuple(str(p) for p in a["plant"])).artefact
+
+
 IFF_ONLY = ("damping", "classical", "beta", "integral_gain", "gain_margin_db")
 PID_ONLY = ("gain_margin", "crossover_hz", "derivative_pole_rad_s", "method", "objective",
             "max_sensitivity", "max_controller_gain", "controller_gain_above_hz", "structure",
             "laguerre_order", "laguerre_pole_hz", "notch_hz", "auto_notch", "notch_width",
             "lowpass_hz", "lowpass_order", "computation_delay_samples", "hold_delay_s",
             "open_loop_integrators", "open_loop_unstable_poles", "strict", "dob_cutoff_hz",
-            "no_dob", "ff_cutoff_hz", "no_ff", "grid_points", "use_frf")
+            "no_dob", "ff_cutoff_hz", "no_ff", "grid_points", "use_frf", "repetitive_hz",
+            *RC_OPTIONS)
 
 
 def _unused(strategy: str, no_dob: bool, no_ff: bool, classical: bool, use_frf: bool,
-            notches: bool) -> dict[str, str]:
+            notches: bool, repetitive_hz: float | None = None) -> dict[str, str]:
     """The options this run would ignore, and why."""
     if strategy == "iff":
         out = {k: "with --strategy iff (a PID option)" for k in PID_ONLY}
@@ -222,6 +248,8 @@ def _unused(strategy: str, no_dob: bool, no_ff: bool, classical: bool, use_frf: 
             out[k] = "without --use-frf (the model gives its own poles)"
     if not notches:
         out["notch_width"] = "without a notch (--notch-hz or --auto-notch)"
+    if repetitive_hz is None:
+        out.update({k: "without --repetitive-hz" for k in RC_OPTIONS})
     return out
 
 
@@ -260,7 +288,7 @@ def _summary(c: Any, written: list[Path | None]) -> None:
     for col, justify in (("quantity", "left"), ("value", "right"), ("unit", "left")):
         table.add_column(col, justify=justify)  # type: ignore[arg-type]
     for row in [*_gain_rows(c), *_structure_rows(c), *_iff_rows(c), *_design_rows(c),
-                *_predicted_rows(c), *_block_rows(c)]:
+                *_predicted_rows(c), *_block_rows(c), *_repetitive_rows(c)]:
         table.add_row(*row)
     if c.dob is not None:
         table.add_row("DOB Q cut-off", fmt_sig(c.dob.cutoff_hz, 4), "Hz")
@@ -276,7 +304,8 @@ def _summary(c: Any, written: list[Path | None]) -> None:
     out.print(table)
     if c.design is not None:
         out.print(_stages_table(c))
-    for note in c.design.notes if c.design else []:
+    for note in [*(c.design.notes if c.design else []),
+                 *(c.repetitive.notes if c.repetitive else [])]:
         out.print(f"note: {with_flags(note, tune_cmd)}", markup=False)
     for w in c.warnings:
         out.print(f"warning: {with_flags(w, tune_cmd)}", markup=False)
@@ -424,3 +453,23 @@ def _predicted_rows(c: Any) -> list[tuple[str, str, str]]:
         rows.append(("tracking loop, dominant-pole ζ", fmt(p.closed_loop_damping, ".3f"), ""))
     rows.append(("closed loop stable", str(p.closed_loop_stable), ""))
     return rows
+
+
+def _repetitive_rows(c: Any) -> list[tuple[str, str, str]]:
+    """The plug-in repetitive controller: its period, Q, L and the stability condition."""
+    rc = c.repetitive
+    if rc is None:
+        return []
+    period = (f"{rc.period_samples:g} samples" if rc.interpolation == "none" else
+              f"{rc.period_samples:.6g} samples (fractional: cubic Lagrange)")
+    where = max(rc.checks, key=lambda ch: ch.worst)
+    return [("repetitive controller: frequency", fmt_sig(rc.frequency_hz), "Hz"),
+            ("  period N = fs/F", period, ""),
+            (f"  Q cut-off ({rc.q_cutoff_from}) / pass band",
+             f"{fmt_sig(rc.q_cutoff_hz, 4)} / {fmt_sig(rc.q_passband_hz, 4)}", "Hz"),
+            ("  Q taps; L taps, lead", f"{len(rc.q_taps)}; {len(rc.learning_taps)}, "
+             f"{rc.learning_lead_samples}", "samples"),
+            ("  learning gain k (L from)", f"{rc.learning_gain:g} ({rc.learning_from})", ""),
+            ("  max |Q (1 - k L T)| (limit)", f"{rc.worst_condition:.3f} "
+             f"({1 - rc.margin:.3g}) at {fmt_sig(rc.worst_hz, 4)} Hz, {where.data}", ""),
+            ("  memory", f"{rc.memory_doubles} doubles ({8 * rc.memory_doubles} bytes)", "")]

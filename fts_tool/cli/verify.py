@@ -58,7 +58,17 @@ COMP_DELAY = _O(None, "--computation-delay-samples", help="Samples from measurem
                 "command (default: the controller's design, else 0).")
 HOLD_DELAY = _O(None, "--hold-delay-s", help="Delay the plant model carries for the hold it "
                 "was identified through, s (default: the controller's design, else 0).")
-SCENARIO = _O(["sine"], "--scenario", help="sine, triangle, step, cutting (repeatable).")
+SCENARIO = _O(["sine"], "--scenario", help="sine, triangle, step, cutting, periodic "
+              "(repeatable).")
+SPINDLE_RPM = _O(None, "--spindle-rpm", help="Periodic scenario: spindle speed, rpm (default: "
+                 "the controller's repetitive controller's, else --frequency-hz).")
+REVOLUTIONS = _O(100, "--revolutions", help="Periodic scenario: revolutions simulated.")
+HARMONICS = _O(1, "--harmonics", help="Periodic scenario: harmonics of the revolution in the "
+               "reference (amplitudes 1/n, peak --amplitude).")
+SURFACE = _O(None, "--surface", help="Periodic scenario: surface.toml whose tool path is the "
+             "reference (see docs/repetitive.md).")
+FEED = _O("5um", "--feed", help="Periodic scenario with --surface: radial feed per "
+          "revolution, e.g. 5um.")
 FREQUENCY = _O(100.0, "--frequency-hz", help="Scenario frequency, Hz.")
 AMPLITUDE = _O("5um", "--amplitude", help="Scenario amplitude, e.g. 5um.")
 DURATION = _O(None, "--duration-s", help="Simulated time, s (at most 10).")
@@ -76,7 +86,7 @@ PLOT_FORMAT = _O("png", "--plot-format", help="png or svg.")
 @app.command("verify")
 @boundary
 def verify_cmd(
-    files: list[Path] = FILES, output: Path = OutputOpt,
+    ctx: typer.Context, files: list[Path] = FILES, output: Path = OutputOpt,
     spec: Path = SPEC, gain_margin_min: float = GM_MIN, gain_margin_min_db: float = GM_MIN_DB,
     phase_margin_min_deg: float = PM_MIN, crossover_min_hz: float = CROSSOVER_MIN,
     bandwidth_min_hz: float = BANDWIDTH_MIN, stability_margin_min: float = SM_MIN,
@@ -92,17 +102,39 @@ def verify_cmd(
     duration_s: float = DURATION, hysteresis: float = HYSTERESIS, saturation: float = SATURATION,
     noise: str = NOISE, monte_carlo: int = MONTE_CARLO, seed: int = SEED,
     junit: Path = JUNIT, plots: Path = PLOTS, plot_format: str = PLOT_FORMAT,
+    spindle_rpm: float = SPINDLE_RPM, revolutions: int = REVOLUTIONS,
+    harmonics: int = HARMONICS, surface: Path = SURFACE, feed: str = FEED,
     json_out: bool = JsonOpt, quiet: bool = QuietOpt,
 ) -> None:
     """Verify CONTROLLER on every PLANT; exit 0 if every check passes, 1 if one fails."""
     from ..errors import FtsError
 
     plants, controller = _split(files)
+    _periodic_unused(ctx, scenario, surface)
     try:
         _verify(locals(), plants, controller)
     except FtsError as err:  # name the files behind the subjects before the boundary renders
         _name_subjects(err, plants, controller)
         raise
+
+
+PERIODIC_ONLY = ("spindle_rpm", "revolutions", "harmonics", "surface", "feed")
+
+
+def _periodic_unused(ctx: typer.Context, scenario: list[str], surface: Path | None) -> None:
+    """The periodic scenario's options without it, and the options it would ignore."""
+    from .common import refuse_unused
+
+    if "periodic" not in scenario:
+        refuse_unused(ctx, {k: "without --scenario periodic" for k in PERIODIC_ONLY})
+        return
+    if surface is None:
+        refuse_unused(ctx, {"feed": "without --surface (a harmonic reference has no feed)"})
+    if scenario == ["periodic"]:
+        refuse_unused(ctx, {"duration_s": "with --scenario periodic alone (it runs "
+                            "--revolutions)"})
+        if surface is not None:
+            refuse_unused(ctx, {"amplitude": "with --surface (its heights are the reference)"})
 
 
 def _split(files: list[Path]) -> tuple[list[Path], Path]:
@@ -216,9 +248,26 @@ def _options(a: dict[str, Any]) -> Any:
         noise_rms=parse_quantity(a["noise"], default_unit="m", where="${noise}"),
         sample_rate_hz=a["sample_rate_hz"],
         computation_delay_samples=a["computation_delay_samples"],
-        hold_delay_s=a["hold_delay_s"], monte_carlo=a["monte_carlo"], seed=a["seed"])
+        hold_delay_s=a["hold_delay_s"], monte_carlo=a["monte_carlo"], seed=a["seed"],
+        **_periodic_options(a))
     validate_options(opts)
     return opts
+
+
+def _periodic_options(a: dict[str, Any]) -> dict[str, Any]:
+    """The periodic scenario's options (the surface file read here)."""
+    from ..units import parse_quantity
+    from ..verify.surface import load_surface
+    from .common import given
+
+    if "periodic" not in a["scenario"]:
+        return {}
+    rpm = a["spindle_rpm"]
+    spindle = (rpm / 60.0 if rpm is not None
+               else a["frequency_hz"] if given(a["ctx"], "frequency_hz") else None)
+    return dict(spindle_hz=spindle, revolutions=a["revolutions"], harmonics=a["harmonics"],
+        surface=load_surface(a["surface"]) if a["surface"] is not None else None,
+        feed_m=parse_quantity(a["feed"], default_unit="m", where="${feed}"))
 
 
 def _declare_plots(outs: Any, plots: Path | None, plot_format: str) -> Path | None:
@@ -289,6 +338,8 @@ def _plant_table(pv: Any, title: str) -> Any:
     for name, by in m.tracking.items():
         for sc, v in by.items():
             _tracking_row(t, name, sc, v)
+    for name, v in (m.periodic or {}).items():
+        _periodic_rows(t, name, v)
     mc = m.monte_carlo
     if mc is not None:
         t.add_row("Monte-Carlo stable fraction", f"{mc.stable_fraction:.3f}", "")
@@ -311,6 +362,25 @@ def _tracking_row(t: Any, name: str, sc: str, v: Any) -> None:
         t.add_row(f"step overshoot / settling ({name})",
                   f"{fmt(s.overshoot_pct, '.2f')} / {fmt(ts, '.3f')}",
                   f"% / ms ({s.settling_band_pct:g} % band)")
+
+
+def _periodic_rows(t: Any, name: str, v: Any) -> None:
+    label = f"periodic ({name}, {v.revolutions} rev at {fmt_sig(v.frequency_hz, 4)} Hz)"
+    if v.diverged:
+        t.add_row(f"{label}: max |error|", "diverged", "")
+        return
+
+    def nm(x: float | None) -> str:
+        return fmt(x * 1e9 if x is not None else None, ".2f")
+
+    t.add_row(f"{label}: steady max |error| / RMS", f"{nm(v.max_abs_error_m)} / "
+              f"{nm(v.rms_error_m)}", "nm")
+    t.add_row("  form error PV / RMS", f"{nm(v.form_error_pv_m)} / {nm(v.form_error_rms_m)}",
+              "nm")
+    conv = "never" if v.converged_revolution is None else str(v.converged_revolution)
+    ratio = "" if v.error_ratio is None else f"; {v.error_ratio:.4f} x without it"
+    t.add_row("  converged from revolution" + ("; error ratio" if ratio else ""),
+              conv + ratio, "")
 
 
 def _summary(report: Any, output: Path) -> None:

@@ -30,6 +30,12 @@ from .loops import (
     nyquist_count,
 )
 from .margins import Margins, bandwidth_hz, loop_margins, nyquist_unstable_closed_loop_poles
+from .repetitive import (
+    RepetitiveFilters,
+    fir_response,
+    lagrange_fractional_delay,
+    tracking_closed_loop,
+)
 from .sampled import (
     TustinDTf,
     ZohPlant,
@@ -63,6 +69,7 @@ __all__ = [
     "input_loop_controller", "nyquist_count",
     "TustinDTf", "ZohPlant", "closed_loop_eigenvalues", "frf_zoh", "loop_response",
     "tustin_dtf", "tustin_s", "zoh_plant",
+    "RepetitiveFilters", "fir_response", "lagrange_fractional_delay", "tracking_closed_loop",
     "Margins", "bandwidth_hz", "loop_margins", "nyquist_unstable_closed_loop_poles",
     "Tf", "butterworth", "closed_loop_den", "is_hurwitz", "origin_poles", "poly_add",
     "poly_mul", "rhp_poles", "roots", "trim",

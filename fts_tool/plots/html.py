@@ -17,7 +17,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from ..artefacts import Report
-from ..artefacts.report import LoopMetrics, PlantVerification, TrackingMetrics
+from ..artefacts.report import LoopMetrics, PeriodicMetrics, PlantVerification, TrackingMetrics
 
 __all__ = ["report_html", "inline_svg"]
 
@@ -141,6 +141,21 @@ def _tracking_rows(name: str, sc: str, v: TrackingMetrics) -> list[tuple[str, st
     return rows
 
 
+def _periodic_rows(name: str, v: PeriodicMetrics) -> list[tuple[str, str, str]]:
+    label = f"periodic ({name}, {v.revolutions} revolutions at {v.frequency_hz:.4g} Hz)"
+    if v.diverged:
+        return [(f"{label}: max |error|", "diverged", "")]
+    rows = [(f"{label}: steady-state max |error|", _num(v.max_abs_error_m, ".4f", 1e9), "nm"),
+            (f"{label}: steady-state rms error", _num(v.rms_error_m, ".4f", 1e9), "nm"),
+            (f"{label}: form error PV / RMS", f"{_num(v.form_error_pv_m, '.4f', 1e9)} / "
+             f"{_num(v.form_error_rms_m, '.4f', 1e9)}", "nm"),
+            (f"{label}: converged from revolution", _num(v.converged_revolution), "")]
+    if v.error_ratio is not None:
+        rows.append((f"{label}: max |error| / without the repetitive controller",
+                     _num(v.error_ratio, ".4g"), ""))
+    return rows
+
+
 def _metric_rows(pv: PlantVerification) -> list[tuple[str, str, str]]:
     m = pv.metrics
     rows = _loop_rows("loop", m.loop) + _loop_rows("continuous design", m.continuous_loop) \
@@ -156,6 +171,8 @@ def _metric_rows(pv: PlantVerification) -> list[tuple[str, str, str]]:
     for name, by in m.tracking.items():
         for sc, v in by.items():
             rows += _tracking_rows(name, sc, v)
+    for name, pm in (m.periodic or {}).items():
+        rows += _periodic_rows(name, pm)
     mc = m.monte_carlo
     if mc is not None:
         rows += [(f"Monte-Carlo ({mc.samples} samples, seed {mc.seed}): stable fraction",

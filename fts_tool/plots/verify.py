@@ -69,6 +69,43 @@ def _tracking(name: str, sc: str, res: Any) -> Any:
     return fig
 
 
+def _form_error_map(name: str, trace: Any) -> Any:
+    """The machined surface's form error y - r by angle and radius (or revolution)."""
+    fm, sc = trace.form_map, trace.scenario
+    fig = new_figure(figsize=(7, 4.5))
+    ax = fig.subplots()
+    err = fm.error_m * 1e9
+    steady = err[-sc.steady_revolutions:]
+    lim = float(np.nanmax(np.abs(steady))) if np.any(np.isfinite(steady)) else 1.0
+    lim = lim if lim > 0 else 1.0
+    if fm.radius_m is not None:
+        rows, label = fm.radius_m * 1e3, "radius (mm)"
+    else:
+        rows, label = fm.revolution.astype(float), "revolution"
+    mesh = ax.pcolormesh(np.degrees(fm.angle_rad), rows, err, cmap="RdBu_r", vmin=-lim,
+                         vmax=lim, shading="nearest")
+    fig.colorbar(mesh, ax=ax, label="form error y − r (nm)")
+    ax.set_xlabel("angle (deg)")
+    ax.set_ylabel(label)
+    ax.set_title(f"{name}: form error of the machined surface\n(colour clipped at "
+                 f"±{lim:.3g} nm, the steady state's largest)", fontsize=9)
+    return fig
+
+
+def _convergence(traces: dict[str, Any]) -> Any:
+    """max |error| of every revolution, each configuration."""
+    fig = new_figure(figsize=(7, 4))
+    ax = fig.subplots()
+    for name, tr in traces.items():
+        per = tr.per_revolution_max_m
+        ax.semilogy(np.arange(1, per.size + 1), per * 1e9, marker=".", lw=1, label=name)
+    ax.set_xlabel("revolution")
+    ax.set_ylabel("max |error| per revolution (nm)")
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
 def _plant_figures(result: PlantResult, prefix: str) -> dict[str, Any]:
     figs = {f"{prefix}loop_bode": loop_bode(result.omega, result.loop, result.margins,
                                             title=f"{result.name}: loop L = C P (as it runs)"),
@@ -78,12 +115,18 @@ def _plant_figures(result: PlantResult, prefix: str) -> dict[str, Any]:
             if res.diverged[0]:
                 continue  # nothing to draw past the divergence; the report says so
             figs[f"{prefix}tracking_{name.replace('+', '_')}_{sc}"] = _tracking(name, sc, res)
+    if result.periodic:
+        figs[f"{prefix}periodic_convergence"] = _convergence(result.periodic)
+        for name, tr in result.periodic.items():
+            if not tr.result.diverged[0]:
+                figs[f"{prefix}form_error_{name.replace('+', '_')}"] = _form_error_map(name, tr)
     return figs
 
 
 def verify_figures(result: VerifyResult) -> dict[str, Any]:
-    """Name -> Figure: Bode of L, Nyquist with the 1/Ms circle, closed loops, tracking (per
-    plant, prefixed ``plant<i>_`` when there are several)."""
+    """Name -> Figure: Bode of L, Nyquist with the 1/Ms circle, closed loops, tracking, the
+    periodic scenario's convergence and form-error maps (per plant, prefixed ``plant<i>_``
+    when there are several)."""
     figs: dict[str, Any] = {}
     many = len(result.plants) > 1
     for i, pr in enumerate(result.plants):

@@ -88,6 +88,13 @@ class DiscretePlant:
         return np.einsum("bij,bj->bi", self.A, x) + self.B * v[:, None]
 
 
+class Corrector(Protocol):
+    """A block that corrects the reference from the measured error, one sample at a time
+    (a plug-in repetitive controller, :class:`fts_tool.sim.periodic.RepetitiveLoop`)."""
+
+    def step(self, error: NDArray[np.float64]) -> NDArray[np.float64]: ...  # noqa: D102
+
+
 class StateSpaceLike(Protocol):
     """Anything with discrete state-space arrays A (n, n), B (n,), C (n,) and scalar D."""
 
@@ -244,13 +251,27 @@ def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
     return A, B, u[:n], u[n:]
 
 
+def _reference(rk: float, repetitive: Corrector | None, y: NDArray[np.float64],
+               noise: NDArray[np.float64] | None, k: int, b_r: NDArray[np.float64]
+               ) -> tuple[float | NDArray[np.float64], NDArray[np.float64]]:
+    """The reference the controller sees at sample k and its term in the state update.
+
+    A plug-in repetitive controller (:class:`fts_tool.sim.periodic.RepetitiveLoop`) takes the
+    measured error r - (y + noise) and returns a correction added to the reference the
+    feedback and the feedforward see (the tracking error stays r - y)."""
+    if repetitive is None:
+        return rk, b_r * rk
+    rc = rk + repetitive.step(rk - (y if noise is None else y + noise[:, k]))
+    return rc, np.multiply.outer(rc, b_r)
+
+
 def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDArray[np.float64],
                  *, feedback: Coefficients, feedforward: Coefficients | None = None,
                  dob: tuple[Coefficients, Coefficients] | None = None,
                  hysteresis: BoucWen | None = None,
                  saturation: float | None = None, noise: NDArray[np.float64] | None = None,
                  computation_delay_samples: int = 0, divergence_limit: float | None = None,
-                 sample_rate_hz: float) -> SimResult:
+                 sample_rate_hz: float, repetitive: Corrector | None = None) -> SimResult:
     """PID (+ feedforward F_c r) (+ DOB: d = (Q/P_m) y - Q u, u = u_c - d), Fig. 3.
 
     ``disturbance`` is added at the plant input (input units), ``noise`` to the measurement.
@@ -258,6 +279,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
     input at sample k), as the exact ZOH equivalent of a strictly proper or delayed plant is.
     The linear part (plant, controller blocks, delay line) runs as one state space per batch
     member; only saturation and hysteresis act sample by sample between its output and input.
+    ``repetitive`` corrects the reference from the measured error (:func:`_reference`).
     """
     if np.any(plant.D != 0.0):
         raise InputError("expected a plant without direct feed-through (D = 0)",
@@ -299,7 +321,8 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
             if not np.any(alive):
                 break
             y = np.where(alive, y, 0.0)
-        ua = yu[:, 1] + du[0] * r[k]
+        rk, r_in = _reference(r[k], repetitive, y, noise, k, b_r)
+        ua = yu[:, 1] + du[0] * rk
         if noise is not None:
             ua = ua + du[1] * noise[:, k]
         if not all_alive:
@@ -310,7 +333,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
             h = hysteresis.step(h, ua - v_prev)
         v_prev = ua
         p = ua - h + disturbance[k]
-        Xn = np.matmul(M, X[:, :, None])[:, :, 0] + b_p * p[:, None] + b_r * r[k]
+        Xn = np.matmul(M, X[:, :, None])[:, :, 0] + b_p * p[:, None] + r_in
         if noise is not None:
             Xn += b_n * noise[:, k][:, None]
         if all_alive:

@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
+from numpy.typing import NDArray
+
 from .._version import __version__
 from ..artefacts import Controller
 from ..errors import InputError
 
-__all__ = ["controller_c_header"]
+__all__ = ["controller_c_header", "repetitive_c"]
 
 
 def _ident(name: str) -> str:
@@ -20,7 +23,9 @@ def controller_c_header(controller: Controller, guard: str = "FTS_CONTROLLER_H")
 
     Each block ``NAME`` gives ``FTS_NAME_NSEC``, ``fts_NAME_sos[NSEC][6]`` (rows b0 b1 b2 a0 a1
     a2, a0 = 1), a state array type and ``fts_sos_step()``, the reference difference equation
-    (Direct Form II transposed, one section after another).
+    (Direct Form II transposed, one section after another). A plug-in repetitive controller
+    (``controller.repetitive``) adds its delay line, Q, L and ``fts_rc_step()``
+    (:func:`repetitive_c`).
     """
     if controller.discrete is None:
         raise InputError("the controller has no 'discrete' blocks to export", where="${controller}")
@@ -66,5 +71,70 @@ def controller_c_header(controller: Controller, guard: str = "FTS_CONTROLLER_H")
             f"{{ return fts_sos_step(fts_{low}_sos, FTS_{ident}_NSEC, s->z, x); }}",
             "",
         ]
+    if controller.repetitive is not None:
+        out += repetitive_c(controller)
     out += [f"#endif /* {guard} */", ""]
     return "\n".join(out)
+
+
+def _array(name: str, size: str, values: list[float] | NDArray[np.float64]) -> list[str]:
+    body = ",\n".join("    " + ", ".join(f"{v:.17g}" for v in values[i:i + 4])
+                      for i in range(0, len(values), 4))
+    return [f"static const double {name}[{size}] = {{", body, "};"]
+
+
+def repetitive_c(controller: Controller) -> list[str]:
+    """The repetitive controller's part of the header (lines).
+
+    It keeps, as :class:`fts_tool.sim.RepetitiveLoop` does, the delay line of
+    v = w + k L e, the last errors and the last corrections, in ring buffers; each sample
+    ``fts_rc_step(&s, e)`` takes the measured error e = r - y and returns w, which the loop
+    adds to the reference its feedback and feedforward see.
+    """
+    from ..systems import repetitive_filters
+
+    rc = controller.repetitive
+    assert rc is not None
+    f = repetitive_filters(controller)
+    g = f.delay_taps
+    return [
+        f"/* Plug-in repetitive controller (issue 26): w = Q z^-N (w + k L e), N = "
+        f"{rc.period_samples:.10g} samples (F = {rc.frequency_hz:.10g} Hz), Q cut-off "
+        f"{rc.q_cutoff_hz:.6g} Hz, max |Q (1 - k L T)| = {rc.worst_condition:.4g}. */",
+        "/* Call fts_rc_step() once per sample with e = r - y (measured) and add its result to "
+        "the reference of the feedback and the feedforward. */",
+        f"/* Memory: {f.memory_doubles} doubles ({8 * f.memory_doubles} bytes) of state. */",
+        f"#define FTS_RC_NG {g.size}",
+        f"#define FTS_RC_D0 {f.delay_offset}",
+        f"#define FTS_RC_NL {len(rc.learning_taps)}",
+        f"#define FTS_RC_LEAD {f.learning_lead}",
+        "#define FTS_RC_NV (FTS_RC_D0 + FTS_RC_NG - FTS_RC_LEAD - 1)",
+        f"#define FTS_RC_GAIN {f.learning_gain!r}",
+        "/* g = Q times the fractional delay: w[n] = sum_j g[j] v[n - D0 - j] */",
+        *_array("fts_rc_g", "FTS_RC_NG", g),
+        "/* L = sum_i l[i] z^(LEAD - i): v[n - LEAD] = w[n - LEAD] + GAIN sum_i l[i] e[n - i] */",
+        *_array("fts_rc_l", "FTS_RC_NL", rc.learning_taps),
+        "typedef struct { double v[FTS_RC_NV]; double e[FTS_RC_NL]; "
+        "double w[FTS_RC_LEAD + 1]; int iv, ie, iw; } fts_rc_state;",
+        "static inline double fts_rc_step(fts_rc_state *s, double e)",
+        "{",
+        "    s->ie = (s->ie + 1) % FTS_RC_NL;",
+        "    s->e[s->ie] = e;",
+        "    double w = 0.0;  /* the newest v is v[n - 1 - LEAD] */",
+        "    for (int j = 0; j < FTS_RC_NG; ++j) {",
+        "        int k = s->iv - (FTS_RC_D0 + j - FTS_RC_LEAD - 1);",
+        "        w += fts_rc_g[j] * s->v[k < 0 ? k + FTS_RC_NV : k];",
+        "    }",
+        "    s->iw = (s->iw + 1) % (FTS_RC_LEAD + 1);",
+        "    s->w[s->iw] = w;",
+        "    double acc = 0.0;",
+        "    for (int i = 0; i < FTS_RC_NL; ++i) {",
+        "        int k = s->ie - i;",
+        "        acc += fts_rc_l[i] * s->e[k < 0 ? k + FTS_RC_NL : k];",
+        "    }",
+        "    s->iv = (s->iv + 1) % FTS_RC_NV;",
+        "    s->v[s->iv] = s->w[(s->iw + 1) % (FTS_RC_LEAD + 1)] + FTS_RC_GAIN * acc;",
+        "    return w;",
+        "}",
+        "",
+    ]

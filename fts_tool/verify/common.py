@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from ..artefacts import Crossings, LoopMetrics, Plant, Report, Spread
 from ..lti import Margins, Tf, frequency_grid
 from ..progress import Progress
-from ..sim import BoucWen, SimResult, calibrate_bouc_wen
+from ..sim import BoucWen, SimResult, Surface, calibrate_bouc_wen
 
 __all__ = ["VerifyOptions", "VerifyResult", "PlantResult", "DEFAULT_VARIATIONS", "finite",
            "analysis_grid", "loop_metrics", "hysteresis_for", "saturation_for", "spread"]
@@ -70,6 +70,17 @@ class VerifyOptions:
     progress : callable, optional
         ``progress("Monte-Carlo", done, total)`` (:mod:`fts_tool.progress`) as the samples
         are analysed and then simulated.
+    spindle_hz : float, optional
+        Revolution frequency of the periodic scenario, Hz (default: the controller's
+        repetitive controller's, else ``frequency_hz``).
+    revolutions : int
+        Revolutions the periodic scenario simulates.
+    harmonics : int
+        Harmonics of the periodic scenario's reference (without a surface).
+    surface : Surface, optional
+        The surface whose tool path is the periodic scenario's reference.
+    feed_m : float
+        Radial feed per revolution of the surface's tool path, m.
     """
 
     use_frf: bool = False
@@ -91,6 +102,11 @@ class VerifyOptions:
     seed: int = 0
     variations: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_VARIATIONS))
     progress: Progress | None = field(default=None, compare=False, repr=False)
+    spindle_hz: float | None = None
+    revolutions: int = 100
+    harmonics: int = 1
+    surface: Surface | None = None
+    feed_m: float = 5e-6
 
 
 @dataclass
@@ -111,6 +127,9 @@ class PlantResult:
         configuration -> scenario -> :class:`fts_tool.sim.SimResult`.
     continuous_omega, continuous_loop : ndarray, optional
         The continuous design loop C(s) P(s), for comparison.
+    periodic : dict
+        configuration -> :class:`fts_tool.verify.periodic.PeriodicTrace` of the periodic
+        scenario.
     """
 
     name: str
@@ -121,6 +140,7 @@ class PlantResult:
     traces: dict[str, dict[str, SimResult]]
     continuous_omega: NDArray[np.float64] | None = None
     continuous_loop: NDArray[np.complex128] | None = None
+    periodic: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

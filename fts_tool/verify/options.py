@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from ..errors import InputError
-from ..sim import SCENARIOS
+from ..sim import PERIODIC, SCENARIOS
+from ..sim.periodic import MAX_HARMONICS
 from .common import VerifyOptions
 
 __all__ = ["validate_options", "MAX_MONTE_CARLO", "MAX_DURATION_S", "MAX_RATE_HZ",
@@ -16,6 +17,8 @@ MAX_DURATION_S = 10.0  # simulated seconds; at 50 kHz that is 500 000 samples pe
 MAX_RATE_HZ = 1e8
 MAX_DELAY_SAMPLES = 100
 MAX_AMPLITUDE = 1.0  # m: a positioner's stroke is micrometres to millimetres
+MAX_REVOLUTIONS = 100_000
+ALL_SCENARIOS = (*SCENARIOS, PERIODIC)
 
 
 def _finite(x: float) -> bool:
@@ -25,8 +28,9 @@ def _finite(x: float) -> bool:
 def validate_options(opts: VerifyOptions) -> None:
     """One InputError naming the option for the first value out of bounds."""
     checks = [
-        (all(s in SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0, "scenario",
-         f"unknown scenario in {list(opts.scenarios)}; expected {', '.join(SCENARIOS)}"),
+        (all(s in ALL_SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0,
+         "scenario", f"unknown scenario in {list(opts.scenarios)}; expected "
+         f"{', '.join(ALL_SCENARIOS)}"),
         (_finite(opts.frequency_hz) and opts.frequency_hz > 0, "frequency_hz",
          f"expected a positive, finite frequency, found {opts.frequency_hz} Hz"),
         (_finite(opts.amplitude) and 0 < opts.amplitude <= MAX_AMPLITUDE, "amplitude",
@@ -64,6 +68,26 @@ def validate_options(opts: VerifyOptions) -> None:
          "hold_delay_s", f"expected a non-negative, finite hold delay, found "
          f"{opts.hold_delay_s} s"),
     ]
-    for ok, name, message in checks:
+    for ok, name, message in checks + _periodic_checks(opts):
         if not ok:
             raise InputError(message, where="${" + name + "}")
+
+
+def _periodic_checks(opts: VerifyOptions) -> list[tuple[bool, str, str]]:
+    """The periodic scenario's options (issue 26)."""
+    return [
+        (opts.spindle_hz is None or (_finite(opts.spindle_hz) and opts.spindle_hz > 0),
+         "spindle_rpm", f"expected a positive, finite spindle speed, found "
+         f"{opts.spindle_hz} revolutions per second"),
+        (3 <= opts.revolutions <= MAX_REVOLUTIONS, "revolutions",
+         f"expected 3 to {MAX_REVOLUTIONS} revolutions, found {opts.revolutions}"),
+        (1 <= opts.harmonics <= MAX_HARMONICS, "harmonics",
+         f"expected 1 to {MAX_HARMONICS} harmonics, found {opts.harmonics}"),
+        (opts.surface is None or opts.harmonics == 1, "harmonics",
+         "expected harmonics or a surface, found both (a surface's tool path has its own)"),
+        (_finite(opts.feed_m) and 0 <= opts.feed_m <= MAX_AMPLITUDE, "feed",
+         f"expected a feed per revolution in [0, {MAX_AMPLITUDE:g}] m, found {opts.feed_m:g}"),
+        (not opts.monte_carlo or not opts.scenarios or opts.scenarios[0] != PERIODIC, "monte_carlo",
+         "the Monte-Carlo runs simulate the first scenario, which cannot be the periodic one; "
+         "list another scenario first"),
+    ]

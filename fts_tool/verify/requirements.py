@@ -14,6 +14,13 @@ TOML layout::
     [requirements.scenarios.step]    # per-scenario overrides
     tracking_error_max_m = 1e-6
 
+    [requirements.scenarios.periodic]   # steady state of the periodic scenario
+    tracking_error_max_m = 20e-9     # max |r - y| over the last tenth of the revolutions
+    form_error_pv_max_m = 40e-9      # machined surface y - r: max - min there
+    form_error_rms_max_m = 10e-9     # and its RMS
+    convergence_revolutions_max = 50 # error within 1.25 x the steady state's from here on
+    error_ratio_max = 0.1            # with the repetitive controller / without it
+
 Every loop that runs is held to the margins: with a DOB the loop broken at the plant input, and
 the IFF damping loop, must meet ``gain_margin_min``/``phase_margin_min_deg`` too unless their
 own limits are given (``dob_gain_margin_min`` ...) or ``inner_loop_margins = false`` opts out.
@@ -31,13 +38,15 @@ from ..errors import InputError
 from ..io import read_toml
 
 __all__ = ["Requirements", "load_requirements", "requirements_from_specs", "SCENARIO_KEYS",
-           "STEP_KEYS", "DEFAULT_SETTLING_BAND_PCT"]
+           "STEP_KEYS", "PERIODIC_KEYS", "DEFAULT_SETTLING_BAND_PCT"]
 
 SCENARIO_KEYS = ("tracking_error_max_m", "rms_error_max_m")
 STEP_KEYS = ("overshoot_max_pct", "rise_time_max_s", "settling_time_max_s",
              "settling_band_pct", "steady_state_error_max")
+PERIODIC_KEYS = ("form_error_pv_max_m", "form_error_rms_max_m", "convergence_revolutions_max",
+                 "error_ratio_max")
 DEFAULT_SETTLING_BAND_PCT = 2.0
-_SCENARIOS = ("sine", "triangle", "step", "cutting")
+_SCENARIOS = ("sine", "triangle", "step", "cutting", "periodic")
 
 
 @dataclass(frozen=True)
@@ -47,7 +56,8 @@ class Requirements:
     ``dob_*`` and ``damping_loop_*`` limits default to the loop's own (``gain_margin_min``,
     ``phase_margin_min_deg``) while ``inner_loop_margins`` is True (the default); the step keys
     apply to the ``step`` scenario (``settling_band_pct`` is the band of the settling time,
-    % of the step; ``steady_state_error_max`` is in plant output units).
+    % of the step; ``steady_state_error_max`` is in plant output units); the periodic keys
+    (:data:`PERIODIC_KEYS`) apply to the ``periodic`` scenario's steady state.
     """
 
     gain_margin_min: float | None = None
@@ -71,6 +81,10 @@ class Requirements:
     settling_time_max_s: float | None = None
     settling_band_pct: float = DEFAULT_SETTLING_BAND_PCT
     steady_state_error_max: float | None = None
+    form_error_pv_max_m: float | None = None
+    form_error_rms_max_m: float | None = None
+    convergence_revolutions_max: float | None = None
+    error_ratio_max: float | None = None
     scenarios: dict[str, dict[str, float]] = field(default_factory=dict)
     source: str = "none"
 
@@ -149,9 +163,10 @@ def _scenario_tables(value: Any, where: str) -> dict[str, dict[str, float]]:
     out: dict[str, dict[str, float]] = {}
     for name, sub in value.items():
         if name not in _SCENARIOS or not isinstance(sub, dict):
-            raise InputError(f"unknown scenario {name!r}; expected sine, triangle, step or "
-                             "cutting", where=f"{where}: requirements.scenarios")
-        valid = SCENARIO_KEYS + (STEP_KEYS if name == "step" else ())
+            raise InputError(f"unknown scenario {name!r}; expected sine, triangle, step, "
+                             "cutting or periodic", where=f"{where}: requirements.scenarios")
+        valid = SCENARIO_KEYS + (STEP_KEYS if name == "step" else ()) + (
+            PERIODIC_KEYS if name == "periodic" else ())
         for k, v in sub.items():
             if k not in valid:
                 raise InputError(f"unknown key {k!r}; valid keys: {', '.join(valid)}",

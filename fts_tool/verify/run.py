@@ -5,8 +5,9 @@ For each plant: the loop that runs and the continuous design loop
 (:mod:`~fts_tool.verify.timedomain`), optionally Monte-Carlo robustness
 (:mod:`~fts_tool.verify.montecarlo`); then the requirements and the default gates
 (:mod:`~fts_tool.verify.checks`), each check naming its plant, and the open-loop stability of
-every exported block (:mod:`~fts_tool.verify.blocks`). Everything lands in one
-``fts.report/3``.
+every exported block (:mod:`~fts_tool.verify.blocks`); the periodic scenario, with the
+controller's repetitive controller (:mod:`~fts_tool.verify.periodic`). Everything lands in
+one ``fts.report/4``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .feedback import analyse_feedback
 from .iff import analyse_iff
 from .montecarlo import monte_carlo_feedback, monte_carlo_iff
 from .options import validate_options
+from .periodic import PERIODIC, periodic_checks, simulate_periodic
 from .requirements import Requirements, requirements_from_specs
 from .sampling import LoopSettings, resolve_loop
 from .timedomain import hysteresis_settings, iff_oversampling, simulate_feedback
@@ -106,7 +108,7 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
     Returns
     -------
     VerifyResult
-        ``artefact`` is the ``fts.report/3`` (without provenance).
+        ``artefact`` is the ``fts.report/4`` (without provenance).
     """
     plants = [plant] if isinstance(plant, Plant) else list(plant)
     if not plants:
@@ -120,6 +122,10 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
                          f"{len(plants)} plants", where="${plant}")
     opts = options or VerifyOptions()
     validate_options(opts)
+    if controller.strategy == "iff" and PERIODIC in opts.scenarios:
+        raise InputError("the periodic scenario runs the feedback loop (PID, DOB, feedforward "
+                         "and a repetitive controller); found an IFF controller",
+                         where="${scenario}")
     req = requirements or requirements_from_specs(controller.specs)
     names = _names(len(plants), sources, plant_names)
     for p, name in zip(plants, names, strict=True):
@@ -162,24 +168,34 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
                     opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
     fa = analyse_feedback(plant, c, loop, opts, name)
     warnings = list(fa.warnings)
-    run = None
+    run = periodic = None
+    others = replace(opts, scenarios=tuple(s for s in opts.scenarios if s != PERIODIC))
     if opts.use_frf or plant.model is None:
         warnings.append("no parametric plant model: time-domain simulation skipped")
     else:
-        run = simulate_feedback(plant, c, loop, opts, req.scenario_limit(
-            "step", "settling_band_pct") or 2.0, fa.continuous_stable)
+        if others.scenarios:
+            run = simulate_feedback(plant, c, loop, others, req.scenario_limit(
+                "step", "settling_band_pct") or 2.0, fa.continuous_stable)
+        if PERIODIC in opts.scenarios:
+            periodic = simulate_periodic(plant, c, loop, opts)
     mc = monte_carlo_feedback(plant, c, loop, opts, warnings) if opts.monte_carlo else None
     metrics = VerifyMetrics(
         loop=fa.loop_record, continuous_loop=fa.continuous_record, dob_loop=fa.dob_record,
         dob_continuous_loop=fa.dob_continuous_record, closed_loop=fa.closed_records,
         full_configuration=fa.full, bandwidth_hz=fa.closed_records[fa.full].bandwidth_hz,
         tracking=run.tracking if run else {},
-        continuous=(run.continuous or None) if run else None, monte_carlo=mc)
-    settings: dict[str, object] = {} if run is None else dict(
-        saturation=run.saturation, hysteresis=run.hysteresis)
+        continuous=(run.continuous or None) if run else None, monte_carlo=mc,
+        periodic=periodic.metrics if periodic else None)
+    ran = run or periodic
+    settings: dict[str, object] = {} if ran is None else dict(
+        saturation=ran.saturation, hysteresis=ran.hysteresis)
     result = PlantResult(name, fa.omega, fa.loop, fa.margins, fa.closed,
-                         run.traces if run else {}, fa.continuous_omega, fa.continuous_loop)
-    return _PlantRun(name, metrics, run.spans if run else {}, settings, result, warnings, req)
+                         run.traces if run else {}, fa.continuous_omega, fa.continuous_loop,
+                         periodic=periodic.traces if periodic else {})
+    spans = dict(run.spans) if run else {}
+    if periodic:
+        spans[PERIODIC] = next(iter(periodic.traces.values())).scenario.span
+    return _PlantRun(name, metrics, spans, settings, result, warnings, req)
 
 
 def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
@@ -213,12 +229,13 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
     blocks, block_warnings = block_stability(loop.blocks)
     warnings += block_warnings
     for r in runs:
-        own = plant_checks(r.requirements, r.metrics, r.spans, r.name)
+        own = plant_checks(r.requirements, r.metrics, r.spans, r.name) + periodic_checks(
+            r.requirements, r.metrics.periodic, r.spans.get(PERIODIC), r.name)
         checks += own
         plants.append(PlantVerification(name=r.name, passed=all(ch.passed for ch in own),
                                         metrics=r.metrics))
         warnings += [f"{r.name}: {w}" if many else w for w in r.warnings]
-    simulated = any(r.metrics.tracking for r in runs)
+    simulated = any(r.metrics.tracking or r.metrics.periodic for r in runs)
     settings = VerifySettings(
         strategy=c.strategy, requirements_source=req.source, use_frf=opts.use_frf,
         loop="sampled", sample_rate_hz=loop.sample_rate_hz,
@@ -227,7 +244,7 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
         **({} if not simulated else dict(
             scenarios=list(opts.scenarios), frequency_hz=opts.frequency_hz,
             amplitude=opts.amplitude, duration_s=opts.duration_s,
-            **next(r.settings for r in runs if r.metrics.tracking))))
+            **next(r.settings for r in runs if r.metrics.tracking or r.metrics.periodic))))
     report = Report(passed=all(ch.passed for ch in checks), checks=checks, plants=plants,
                     blocks=blocks, settings=settings, warnings=warnings)
     return VerifyResult(report, [r.result for r in runs])

@@ -1,0 +1,297 @@
+"""The periodic scenario (issue 26): a reference that repeats every revolution, simulated
+with and without the controller's plug-in repetitive controller.
+
+The reference is a sum of harmonics of the revolution frequency or the tool path of a surface
+(:mod:`fts_tool.sim.periodic`, :mod:`fts_tool.sim.surface`); the loop is the controller's full
+configuration, sampled as it runs (:mod:`fts_tool.verify.timedomain`: exact ZOH plant,
+discrete blocks, computation delay), with Bouc-Wen hysteresis calibrated to the command the
+reference needs, saturation and sensor noise. With a repetitive controller
+(``controller.repetitive``) the same loop runs twice, without it and with it, so the report
+says what the repetitive controller buys.
+
+Figures (:class:`fts_tool.artefacts.PeriodicMetrics`): the max and RMS error of every
+revolution (the convergence), the steady state (the last tenth of the revolutions), the form
+error of the machined surface y - r there (PV = max - min, RMS), the revolution from which
+the error stays within :data:`CONVERGED` x the steady state's, and the growth from the
+last-but-one revolution to the last. :class:`FormErrorMap` bins y - r by revolution and angle
+for the map of the machined surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..artefacts import Check, Controller, HysteresisSettings, PeriodicMetrics, Plant
+from ..errors import InputError
+from ..sim import (
+    PERIODIC,
+    PeriodicScenario,
+    RepetitiveLoop,
+    SimResult,
+    calibrate_bouc_wen,
+    make_periodic_scenario,
+)
+from ..systems import plant_model, repetitive_filters
+from .checks import GROWTH_MAX, limit_check
+from .common import VerifyOptions, command_gain, finite, saturation_for
+from .metrics import GROWTH_FLOOR
+from .requirements import Requirements
+from .sampling import LoopSettings
+from .timedomain import DIVERGENCE_SPANS, configurations, exact_plants, run_pid_batch
+
+__all__ = ["FormErrorMap", "PeriodicTrace", "PeriodicRun", "periodic_scenario",
+           "simulate_periodic", "periodic_record", "form_error_map", "periodic_checks",
+           "CONVERGED", "ANGLE_BINS", "RC_SUFFIX"]
+
+Array = NDArray[np.float64]
+CONVERGED = 1.25  # a revolution within 1.25 x the steady state's max |error| has converged
+ANGLE_BINS = 180
+RC_SUFFIX = "+rc"
+
+
+@dataclass
+class FormErrorMap:
+    """The form error y - r binned by revolution (rows) and angle (columns, bin centres).
+
+    ``radius_m`` is the tool's radius in the middle of each revolution (a surface), else None;
+    an empty or diverged bin is NaN.
+    """
+
+    revolution: NDArray[np.int64]
+    radius_m: Array | None
+    angle_rad: Array
+    error_m: Array
+
+
+@dataclass
+class PeriodicTrace:
+    """One configuration's run of the periodic scenario (what the plots need)."""
+
+    scenario: PeriodicScenario
+    result: SimResult
+    form_map: FormErrorMap
+    per_revolution_max_m: Array
+    repetitive: bool
+
+
+@dataclass
+class PeriodicRun:
+    """Every configuration's figures and traces, and the nonlinearities used."""
+
+    metrics: dict[str, PeriodicMetrics] = field(default_factory=dict)
+    traces: dict[str, PeriodicTrace] = field(default_factory=dict)
+    saturation: float | None = None
+    hysteresis: HysteresisSettings | None = None
+
+
+def periodic_frequency(c: Controller, opts: VerifyOptions) -> float:
+    """The revolution frequency: the option, else the repetitive controller's, else
+    ``frequency_hz``."""
+    if opts.spindle_hz is not None:
+        return float(opts.spindle_hz)
+    if c.repetitive is not None:
+        return float(c.repetitive.frequency_hz)
+    return float(opts.frequency_hz)
+
+
+def periodic_scenario(c: Controller, fs: float, opts: VerifyOptions) -> PeriodicScenario:
+    """The periodic reference of ``opts`` sampled at ``fs``."""
+    return make_periodic_scenario(sample_rate_hz=fs, frequency_hz=periodic_frequency(c, opts),
+                                  revolutions=opts.revolutions, amplitude=opts.amplitude,
+                                  harmonics=opts.harmonics, surface=opts.surface,
+                                  feed_m=opts.feed_m)
+
+
+def _per_revolution(e: Array, bounds: NDArray[np.int64]) -> tuple[Array, Array]:
+    mx = np.full(bounds.size - 1, np.nan)
+    rms = np.full(bounds.size - 1, np.nan)
+    for k in range(bounds.size - 1):
+        seg = e[bounds[k]:bounds[k + 1]]
+        if seg.size and np.all(np.isfinite(seg)):
+            mx[k], rms[k] = np.max(np.abs(seg)), np.sqrt(np.mean(seg**2))
+    return mx, rms
+
+
+def _converged(per_rev: Array, steady_max: float) -> int | None:
+    """First revolution (1-based) from which every revolution stays within CONVERGED x the
+    steady state's max |error|."""
+    if not np.all(np.isfinite(per_rev)):
+        return None
+    above = np.flatnonzero(per_rev > CONVERGED * steady_max)
+    return 1 if above.size == 0 else int(above[-1]) + 2
+
+
+def periodic_record(res: SimResult, sc: PeriodicScenario, saturation: float | None, *,
+                    repetitive: bool, baseline_max: float | None = None,
+                    surface: str | None = None, feed_m: float | None = None,
+                    member: int = 0) -> PeriodicMetrics:
+    """The :class:`~fts_tool.artefacts.PeriodicMetrics` of one batch member (module doc)."""
+    e = res.error[member]
+    bounds = sc.boundaries()
+    per_max, per_rms = _per_revolution(e, bounds)
+    start = int(bounds[-1 - sc.steady_revolutions])
+    steady = e[start:]
+    base: dict[str, Any] = dict(
+        reference=sc.reference, frequency_hz=sc.params["frequency_hz"],
+        revolution_samples=sc.revolution_samples, revolutions=sc.revolutions,
+        steady_revolutions=sc.steady_revolutions, repetitive=repetitive,
+        harmonics=int(sc.params["harmonics"]) if "harmonics" in sc.params else None,
+        surface=surface, feed_m=feed_m,
+        per_revolution_max_abs_error_m=[finite(x) for x in per_max],
+        per_revolution_rms_error_m=[finite(x) for x in per_rms])
+    if bool(res.diverged[member]) or not np.all(np.isfinite(steady)):
+        return PeriodicMetrics(**base, diverged=True)
+    form = -steady  # the machined surface minus the one asked for: y - r
+    mx = float(np.max(np.abs(steady)))
+    sat = None
+    if saturation is not None:
+        sat = float(np.mean(np.abs(res.u[member]) >= saturation * (1 - 1e-12)))
+    floor = GROWTH_FLOOR * sc.span
+    growth = float(max(per_max[-1], floor) / max(per_max[-2], floor))
+    return PeriodicMetrics(
+        **base, max_abs_error_m=mx, rms_error_m=float(np.sqrt(np.mean(steady**2))),
+        form_error_pv_m=float(np.max(form) - np.min(form)),
+        form_error_rms_m=float(np.sqrt(np.mean(form**2))),
+        converged_revolution=_converged(per_max, float(np.max(
+            per_max[-sc.steady_revolutions:]))),
+        error_ratio=None if baseline_max is None or baseline_max <= 0 else mx / baseline_max,
+        u_peak=float(np.max(np.abs(res.u[member]))), saturated_fraction=sat,
+        error_growth=growth)
+
+
+def form_error_map(res: SimResult, sc: PeriodicScenario, member: int = 0,
+                   angle_bins: int = ANGLE_BINS) -> FormErrorMap:
+    """y - r binned by revolution and angle (the mean of the samples in each bin)."""
+    bounds = sc.boundaries()
+    n = int(bounds[-1])
+    rev = np.searchsorted(bounds, np.arange(n), side="right") - 1
+    phase = np.mod(2 * np.pi * sc.params["frequency_hz"] * sc.t[:n], 2 * np.pi)
+    col = np.minimum((phase / (2 * np.pi) * angle_bins).astype(np.int64), angle_bins - 1)
+    f = -res.error[member, :n]
+    ok = np.isfinite(f)
+    idx = rev[ok] * angle_bins + col[ok]
+    size = sc.revolutions * angle_bins
+    total = np.bincount(idx, weights=f[ok], minlength=size)
+    count = np.bincount(idx, minlength=size)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        grid = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    radius = None
+    if sc.radius_m is not None:
+        mids = np.minimum((bounds[:-1] + bounds[1:]) // 2, sc.t.size - 1)
+        radius = np.asarray(sc.radius_m)[mids]
+    centres = (np.arange(angle_bins) + 0.5) * 2 * np.pi / angle_bins
+    return FormErrorMap(np.arange(1, sc.revolutions + 1), radius, centres,
+                        grid.reshape(sc.revolutions, angle_bins))
+
+
+def simulate_periodic(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions
+                      ) -> PeriodicRun:
+    """The periodic scenario on the full configuration, without and (when the controller
+    has one) with the repetitive controller (module docstring)."""
+    if c.strategy == "iff":
+        raise InputError("the periodic scenario runs the feedback loop (PID, DOB, "
+                         "feedforward); found an IFF controller", where="${scenario}")
+    model = plant_model(plant)
+    dplant = exact_plants([model], loop)
+    sc = periodic_scenario(c, loop.sample_rate_hz, opts)
+    gain = command_gain(model, opts)
+    half = float(np.max(np.abs(sc.r))) / gain
+    hyst = calibrate_bouc_wen(opts.hysteresis, half) if opts.hysteresis > 0 else None
+    sat = saturation_for(plant, opts)
+    noise = (opts.noise_rms * np.random.default_rng(opts.seed).standard_normal(
+        (1, sc.t.size)) if opts.noise_rms > 0 else None)
+    full, extra = list(configurations(loop).items())[-1]
+    surface = opts.surface.name if opts.surface is not None else None
+    feed = opts.feed_m if opts.surface is not None else None
+    run = PeriodicRun(saturation=sat, hysteresis=HysteresisSettings(
+        strength=opts.hysteresis, input_half_span=half, **(hyst.as_dict() if hyst else {})))
+    runs = [(full, extra, False)]
+    if c.repetitive is not None:  # at another spindle speed than its own: a robustness test
+        runs.append((full + RC_SUFFIX, extra, True))
+    baseline = None
+    for name, blocks, with_rc in runs:
+        kw = dict(blocks)
+        if with_rc:
+            f = repetitive_filters(c)
+            kw["repetitive"] = RepetitiveLoop(f.delay_taps, f.delay_offset, f.learning_taps,
+                                              f.learning_lead, f.learning_gain)
+        res = run_pid_batch(dplant, sc, loop, kw, hyst, sat, noise)
+        rec = periodic_record(res, sc, sat, repetitive=with_rc, baseline_max=baseline,
+                              surface=surface, feed_m=feed)
+        if not with_rc:
+            baseline = rec.max_abs_error_m
+        run.metrics[name] = rec
+        per_max = np.array([np.nan if x is None else x
+                            for x in rec.per_revolution_max_abs_error_m])
+        run.traces[name] = PeriodicTrace(sc, res, form_error_map(res, sc), per_max, with_rc)
+    return run
+
+
+PERIODIC_LIMITS = (("tracking_error_max_m", "max_abs_error_m", "m"),
+                   ("rms_error_max_m", "rms_error_m", "m"),
+                   ("form_error_pv_max_m", "form_error_pv_m", "m"),
+                   ("form_error_rms_max_m", "form_error_rms_m", "m"),
+                   ("convergence_revolutions_max", "converged_revolution", "revolutions"),
+                   ("error_ratio_max", "error_ratio", ""))
+
+
+def _gates(tag: str, v: PeriodicMetrics, span: float, plant: str | None) -> list[Check]:
+    def gate(name: str, value: Any, limit: Any, unit: str, passed: bool,
+             detail: str | None = None) -> Check:
+        return Check(name=f"{name}[{tag}]", value=value, limit=limit, unit=unit,
+                     passed=passed, plant=plant, kind="gate", detail=detail)
+
+    if v.diverged:
+        return [gate("divergence", True, False, "", False, f"the simulated output left "
+                     f"{DIVERGENCE_SPANS:g} x the reference span")]
+    e = v.max_abs_error_m
+    out = [gate("divergence", False, False, "", True),
+           gate("error_within_span", e, span, "m", e is not None and e <= span,
+                "steady-state max |error| against the reference span")]
+    if v.saturated_fraction is not None:
+        f = v.saturated_fraction
+        out.append(gate("saturation", f, 0.0, "", f == 0.0, f"fraction of the samples with "
+                        f"the command at its limit: {f:.3g}"))
+    if v.error_growth is not None:
+        g = v.error_growth
+        out.append(gate("error_growth", g, GROWTH_MAX, "", g <= GROWTH_MAX,
+                        "max |error| of the last revolution / of the one before it"))
+    return out
+
+
+def periodic_checks(req: Requirements, periodic: dict[str, PeriodicMetrics] | None,
+                    span: float | None, plant: str | None = None) -> list[Check]:
+    """The periodic scenario's gates on every configuration and its requirements
+    (``[requirements.scenarios.periodic]``, else the general limits) on the last one (with
+    the repetitive controller when the controller has one)."""
+    if not periodic:
+        return []
+    out: list[Check] = []
+    names = list(periodic)
+    for name in names:
+        out += _gates(f"{name}/{PERIODIC}", periodic[name], span or 0.0, plant)
+    last = names[-1]
+    v = periodic[last]
+    for key, metric, unit in PERIODIC_LIMITS:
+        ch = limit_check(f"{metric.removesuffix('_m')}[{last}/{PERIODIC}]",
+                         getattr(v, metric), req.scenario_limit(PERIODIC, key),
+                         unit, "max", plant=plant, detail=_detail(key, v))
+        if ch is not None:
+            out.append(ch)
+    return out
+
+
+def _detail(key: str, v: PeriodicMetrics) -> str:
+    steady = f"the last {v.steady_revolutions} of {v.revolutions} revolutions"
+    return {"tracking_error_max_m": f"max |error| over {steady}",
+            "rms_error_max_m": f"RMS error over {steady}",
+            "form_error_pv_max_m": f"form error y - r, max - min over {steady}",
+            "form_error_rms_max_m": f"form error y - r, RMS over {steady}",
+            "convergence_revolutions_max": f"first revolution from which max |error| stays "
+                                           f"within {CONVERGED:g} x the steady state's",
+            "error_ratio_max": "steady-state max |error| with the repetitive controller / "
+                               "without it"}[key]
