@@ -197,7 +197,7 @@ def test_controller_v1_is_upgraded_on_reading():
                                   "sample_rate_hz": 5e4, "grid_points": 4000,
                                   "design_on": "model", "discretization": "tustin"},
                         "predicted": {"damping": 0.4}}, "controller")
-    assert c.schema_ == "fts.controller/3"
+    assert c.schema_ == "fts.controller/4"
     assert c.specs is not None and c.specs.strategy == "pid" and c.specs.crossover_hz == 500.0
     assert c.predicted is not None and c.predicted.closed_loop_damping == 0.4
 
@@ -210,7 +210,7 @@ def test_controller_v2_is_read_as_the_paper_lp_on_the_continuous_loop():
                                   "derivative_pole_rad_s": 5e4, "sample_rate_hz": 5e4,
                                   "grid_points": 4000, "design_on": "model",
                                   "discretization": "tustin"}}, "controller")
-    assert c.schema_ == "fts.controller/3" and c.design is None and c.structure is None
+    assert c.schema_ == "fts.controller/4" and c.design is None and c.structure is None
     assert c.specs is not None and c.specs.strategy == "pid"
     assert c.specs.method == "lp" and c.specs.computation_delay_samples == 0
 
@@ -227,7 +227,7 @@ def test_report_v1_is_upgraded_on_reading():
                                     "full_configuration": "pid"},
                         "settings": {"strategy": "pid", "requirements_source": "none"}},
                        "report")
-    assert r.schema_ == "fts.report/3"
+    assert r.schema_ == "fts.report/4"
     assert r.metrics.loop.gain_margin == 2.0 and r.metrics.loop.crossings.gain_margins == [2.0]
     assert r.metrics.closed_loop["pid"].bandwidth_hz == 150.0
 

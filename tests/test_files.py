@@ -22,7 +22,7 @@ IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 def test_dash_means_stdout(tmp_path: Path):
     p = write_json(tmp_path / "plant.json", FTS_PLANT)
     r = run_fts("tune", str(p), "--no-dob", "--no-ff", "-q", "-o", "-")
-    assert r.code == 0 and json.loads(r.stdout)["schema"] == "fts.controller/3"
+    assert r.code == 0 and json.loads(r.stdout)["schema"] == "fts.controller/4"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["plant.json"]
 
 

@@ -117,7 +117,12 @@ class Surface:
 def tool_path(surface: Surface, t: Array, frequency_hz: float, feed_m: float
               ) -> tuple[Array, Array, Array]:
     """(r, rho, theta): the FTS command at the times ``t`` (module docstring), the radius and
-    the angle of the tool there."""
+    the angle of the tool there.
+
+    The rotational mean is computed on 720 angles at 4 radii per revolution and interpolated
+    linearly in radius between them (for a sphere of radius R the interpolation error is at
+    most feed^2 / (128 R)).
+    """
     if not (math.isfinite(feed_m) and feed_m >= 0):
         raise InputError(f"expected a non-negative feed per revolution, found {feed_m} m",
                          where="${feed}")

@@ -46,7 +46,7 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_schema_subprocess():
     r = run_fts_process("schema", "report")
     assert r.code == 0 and json.loads(r.stdout)["properties"]["schema"]["const"] == \
-        "fts.report/3"
+        "fts.report/4"
 
 
 def test_tune_then_verify_subprocess(workdir: Path):

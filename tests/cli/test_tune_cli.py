@@ -24,7 +24,7 @@ def test_tune_writes_artefact_and_summary(fts_plant_file: Path, tmp_path: Path):
     assert r.stdout == ""  # results on stdout only with --json
     assert "phase margin" in r.stderr and "wrote" in r.stderr
     data = json.loads(out.read_text())
-    assert data["schema"] == "fts.controller/3" and data["strategy"] == "pid"
+    assert data["schema"] == "fts.controller/4" and data["strategy"] == "pid"
     prov = data["provenance"]
     assert prov["tool"] == "fts" and len(next(iter(prov["inputs"].values()))) == 64
     assert {"numpy", "scipy", "control", "cvxpy"} <= set(prov["libraries"])

@@ -40,7 +40,7 @@ def test_verify_passes_with_junit_and_plots(designed):
     assert r.stdout == "" and "PASSED" in r.stderr
     assert "loop (sampled): GM / PM" in r.stderr and "loop (continuous design)" in r.stderr
     rep = json.loads((d / "report.json").read_text())
-    assert rep["schema"] == "fts.report/3" and rep["passed"] is True
+    assert rep["schema"] == "fts.report/4" and rep["passed"] is True
     assert len(rep["plants"]) == 1 and rep["settings"]["loop"] == "sampled"
     assert len(rep["provenance"]["inputs"]) == 2
     root = ET.parse(d / "j.xml").getroot()

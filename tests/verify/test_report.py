@@ -26,7 +26,7 @@ V2 = {"schema": "fts.report/2", "passed": False,
 
 def test_report_v2_is_upgraded_to_one_plant():
     r = parse_artefact(V2, "report")
-    assert r.schema_ == "fts.report/3"
+    assert r.schema_ == "fts.report/4"
     assert len(r.plants) == 1 and r.plants[0].passed is False
     # version 2 checked the continuous loop and applied its delay flag as one sample
     assert r.metrics.loop.loop == "continuous" and r.settings.loop == "continuous"
