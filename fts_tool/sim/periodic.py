@@ -37,25 +37,6 @@ MAX_HARMONICS = 1000
 Array = NDArray[np.float64]
 
 
-class _History:
-    """The last ``size`` values of a batch of signals, oldest first, as one contiguous view
-    (each value is written twice, ``size`` apart)."""
-
-    def __init__(self, batch: int, size: int):
-        self.size = max(size, 1)
-        self.buf = np.zeros((batch, 2 * self.size))
-        self.pos = self.size - 1
-
-    def push(self, x: Array) -> None:
-        self.pos = (self.pos + 1) % self.size
-        self.buf[:, self.pos] = x
-        self.buf[:, self.pos + self.size] = x
-
-    def window(self) -> Array:
-        """(batch, size), oldest first."""
-        return self.buf[:, self.pos + 1:self.pos + 1 + self.size]
-
-
 class RepetitiveLoop:
     """The plug-in repetitive controller of a batch of loops (module docstring).
 
@@ -84,16 +65,36 @@ class RepetitiveLoop:
             raise InputError(f"expected 0 <= lead < delay offset and taps for Q and L, found "
                              f"lead {self.p}, offset {self.d0}", where="repetitive controller")
         self._g_rev, self._l_rev = self.g[::-1].copy(), self.l[::-1].copy()
-        self.v = _History(batch, self.d0 + self.g.size - self.p - 1)
-        self.e = _History(batch, self.l.size)
-        self.w = _History(batch, self.p + 1)
+        # ring buffers of v, e and w, each value written twice (``size`` apart) so that the
+        # last ``size`` values, oldest first, are one contiguous slice after the write index
+        self._nv = self.d0 + self.g.size - self.p - 1
+        self._ne, self._nw = self.l.size, self.p + 1
+        self._v = np.zeros((batch, 2 * self._nv))
+        self._e = np.zeros((batch, 2 * self._ne))
+        self._w = np.zeros((batch, 2 * self._nw))
+        self._iv, self._ie, self._iw = self._nv - 1, self._ne - 1, self._nw - 1
 
     def step(self, error: Array) -> Array:
         """w[n] from e[n] (and the history); advances one sample."""
-        self.e.push(error)
-        w = self.v.window()[:, :self.g.size] @ self._g_rev
-        self.w.push(w)
-        self.v.push(self.w.window()[:, 0] + self.k * (self.e.window() @ self._l_rev))
+        ne, nv, nw = self._ne, self._nv, self._nw
+        ie = self._ie + 1 if self._ie + 1 < ne else 0
+        eb = self._e
+        eb[:, ie] = error
+        eb[:, ie + ne] = error
+        # the newest v is v[n - 1 - p]: the window starts at v[n - d_0 - (n_g - 1)]
+        iv = self._iv
+        w = self._v[:, iv + 1:iv + 1 + self.g.size] @ self._g_rev
+        iw = self._iw + 1 if self._iw + 1 < nw else 0
+        wb = self._w
+        wb[:, iw] = w
+        wb[:, iw + nw] = w
+        # v[n - p] = w[n - p] + k sum_i l_i e[n - i]; w[n - p] is the oldest of the w window
+        v = wb[:, iw + 1] + self.k * (eb[:, ie + 1:ie + 1 + ne] @ self._l_rev)
+        iv = iv + 1 if iv + 1 < nv else 0
+        vb = self._v
+        vb[:, iv] = v
+        vb[:, iv + nv] = v
+        self._ie, self._iv, self._iw = ie, iv, iw
         return np.asarray(w, dtype=float)
 
     def run(self, error: ArrayLike) -> Array:
