@@ -38,9 +38,10 @@ if TYPE_CHECKING:
     from .lti import Margins, Tf, loop_margins
     from .mechanism.optimize import OptimizeConfig, load_config
     from .mechanism.run import OptimizeRun, optimize
-    from .systems import controller_tf, plant_model, plant_tf
+    from .systems import controller_tf, plant_model, plant_tf, repetitive_tf
     from .tuning.iff import IffResult, tune_iff
     from .tuning.pid import PidDesign, tune_pid
+    from .tuning.repetitive import RepetitiveOptions, RepetitiveResult, design_repetitive
     from .verify.common import VerifyOptions, VerifyResult
     from .verify.requirements import Requirements, load_requirements
     from .verify.run import check
@@ -75,10 +76,14 @@ _LAZY = {
     "controller_tf": "fts_tool.systems",
     "plant_model": "fts_tool.systems",
     "plant_tf": "fts_tool.systems",
+    "repetitive_tf": "fts_tool.systems",
     "IffResult": "fts_tool.tuning.iff",
     "tune_iff": "fts_tool.tuning.iff",
     "PidDesign": "fts_tool.tuning.pid",
     "tune_pid": "fts_tool.tuning.pid",
+    "RepetitiveOptions": "fts_tool.tuning.repetitive",
+    "RepetitiveResult": "fts_tool.tuning.repetitive",
+    "design_repetitive": "fts_tool.tuning.repetitive",
     "VerifyOptions": "fts_tool.verify.common",
     "VerifyResult": "fts_tool.verify.common",
     "Requirements": "fts_tool.verify.requirements",
@@ -93,7 +98,8 @@ __all__ = ["__version__", "DISTRIBUTION", "Controller", "Mechanism", "Plant", "R
           "loop_margins", "OptimizeConfig", "load_config", "OptimizeRun", "optimize",
           "controller_tf", "plant_model", "plant_tf", "IffResult", "tune_iff", "PidDesign",
           "tune_pid", "VerifyOptions", "VerifyResult", "Requirements", "load_requirements",
-          "check"]
+          "check", "repetitive_tf", "RepetitiveOptions", "RepetitiveResult",
+          "design_repetitive"]
 
 
 def __getattr__(name: str) -> Any:

@@ -19,6 +19,7 @@ from typing import Literal
 from pydantic import Field
 
 from .base import Artefact, Frozen, unit
+from .controller import RepetitiveCheck
 
 __all__ = [
     "Check",
@@ -230,6 +231,9 @@ class VerifyMetrics(Frozen):
     monte_carlo: MonteCarloMetrics | None = None
     periodic: dict[str, PeriodicMetrics] | None = Field(
         None, description="configuration -> the periodic scenario (sampled)")
+    repetitive: RepetitiveCheck | None = Field(
+        None, description="the repetitive controller's stability condition on this plant, "
+        "on the loop that runs")
     damping: float | None = Field(None, description="IFF damping loop, first mode")
     damping_loop_stable: bool | None = None
     iff_min_actuator_gain: float | None = None

@@ -172,6 +172,14 @@ class RepetitiveFilters:
         return np.asarray(qh * np.abs(1.0 - self.learning_gain * self.learning_response(w) * t),
                           dtype=float)
 
+    def bound(self, omega: ArrayLike, t_max: float) -> Array:
+        """|Q H| (1 + k |L| t_max): the condition wherever only |T| <= t_max is known (above
+        a measured FRF's band)."""
+        w = np.asarray(omega, float)
+        qh = np.abs(self.q_response(w) * self.interpolation_response(w))
+        return np.asarray(qh * (1.0 + self.learning_gain * np.abs(self.learning_response(w))
+                                * t_max), dtype=float)
+
     def transfer(self) -> DTf:
         """W(z) = k L G / (1 - G), error -> reference correction, descending powers of z.
 

@@ -25,8 +25,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..artefacts import Check, Controller, HysteresisSettings, PeriodicMetrics, Plant
+from ..artefacts import (
+    Check,
+    Controller,
+    HysteresisSettings,
+    PeriodicMetrics,
+    Plant,
+    RepetitiveCheck,
+)
 from ..errors import InputError
+from ..lti import tracking_closed_loop
 from ..sim import (
     PERIODIC,
     PeriodicScenario,
@@ -38,6 +46,7 @@ from ..sim import (
 from ..systems import plant_model, repetitive_filters
 from .checks import GROWTH_MAX, limit_check
 from .common import VerifyOptions, command_gain, finite, saturation_for
+from .feedback import plant_views
 from .metrics import GROWTH_FLOOR
 from .requirements import Requirements
 from .sampling import LoopSettings
@@ -45,7 +54,7 @@ from .timedomain import DIVERGENCE_SPANS, configurations, exact_plants, run_pid_
 
 __all__ = ["FormErrorMap", "PeriodicTrace", "PeriodicRun", "periodic_scenario",
            "simulate_periodic", "periodic_record", "form_error_map", "periodic_checks",
-           "CONVERGED", "ANGLE_BINS", "RC_SUFFIX"]
+           "repetitive_recheck", "repetitive_checks", "CONVERGED", "ANGLE_BINS", "RC_SUFFIX"]
 
 Array = NDArray[np.float64]
 CONVERGED = 1.25  # a revolution within 1.25 x the steady state's max |error| has converged
@@ -295,3 +304,54 @@ def _detail(key: str, v: PeriodicMetrics) -> str:
                                            f"within {CONVERGED:g} x the steady state's",
             "error_ratio_max": "steady-state max |error| with the repetitive controller / "
                                "without it"}[key]
+
+
+LINEAR_POINTS = 8192
+
+
+def repetitive_recheck(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
+                       name: str) -> RepetitiveCheck:
+    """The repetitive controller's condition max |Q H (1 - k L T)| on this plant, T the loop
+    that runs (as :mod:`fts_tool.tuning.repetitive` checks it at design time): on the model,
+    a grid of 8192 linear points and the analysis grid to the Nyquist frequency; on the FRF
+    (``use_frf``), its lines, and above them for an FRF-only plant the bound with |T| at most
+    its largest measured value."""
+    assert c.repetitive is not None
+    f = repetitive_filters(c)
+    hint = c.specs.crossover_hz if c.specs is not None and c.specs.strategy == "pid" else None
+    views = plant_views(plant, loop.continuous["feedback"], loop, opts, hint, c, name)
+    nyq = np.pi * loop.sample_rate_hz
+    w = views.sampled_grid
+    if not views.sampled.use_frf:
+        lin = np.linspace(nyq / LINEAR_POINTS, nyq * (1 - 1e-6), LINEAR_POINTS)
+        w = np.unique(np.concatenate([w, lin]))
+    t = tracking_closed_loop(loop.blocks, views.sampled.response(w), w)
+    values = f.condition(t, w)
+    i = int(np.argmax(values))
+    worst, at, above = float(values[i]), float(w[i] / (2 * np.pi)), None
+    if views.sampled.use_frf and views.model is None and w[-1] < nyq * (1 - 1e-6):
+        wa = np.linspace(float(w[-1]), nyq * (1 - 1e-6), 2048)
+        bound = f.bound(wa, float(np.max(np.abs(t))))
+        j = int(np.argmax(bound))
+        above = float(bound[j])
+        if above > worst:
+            worst, at = above, float(wa[j] / (2 * np.pi))
+    return RepetitiveCheck(plant=name, data="frf" if views.sampled.use_frf else "model",
+                           worst=worst, worst_hz=at, points=int(w.size),
+                           up_to_hz=float(w[-1] / (2 * np.pi)), above_band_bound=above,
+                           passed=worst <= 1 - c.repetitive.margin)
+
+
+def repetitive_checks(rc: RepetitiveCheck | None, margin: float | None, plant: str | None
+                      ) -> list[Check]:
+    """A gate (the condition below 1: the loop with the repetitive controller is stable) and
+    a requirement (at or below 1 - the margin it was designed with)."""
+    if rc is None or margin is None:
+        return []
+    where = f"max |Q H (1 - k L T)| at {rc.worst_hz:.4g} Hz on the {rc.data}"
+    return [Check(name="repetitive_stable", value=rc.worst, limit=1.0, unit="",
+                  passed=rc.worst < 1.0, plant=plant, kind="gate",
+                  detail=f"{where}: < 1 is sufficient for stability"),
+            Check(name="repetitive_condition", value=rc.worst, limit=1.0 - margin, unit="",
+                  passed=rc.worst <= 1.0 - margin, plant=plant,
+                  detail=f"{where}, against the margin {margin:g} it was designed with")]

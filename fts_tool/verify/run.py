@@ -27,7 +27,13 @@ from .feedback import analyse_feedback
 from .iff import analyse_iff
 from .montecarlo import monte_carlo_feedback, monte_carlo_iff
 from .options import validate_options
-from .periodic import PERIODIC, periodic_checks, simulate_periodic
+from .periodic import (
+    PERIODIC,
+    periodic_checks,
+    repetitive_checks,
+    repetitive_recheck,
+    simulate_periodic,
+)
 from .requirements import Requirements, requirements_from_specs
 from .sampling import LoopSettings, resolve_loop
 from .timedomain import hysteresis_settings, iff_oversampling, simulate_feedback
@@ -185,7 +191,11 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         full_configuration=fa.full, bandwidth_hz=fa.closed_records[fa.full].bandwidth_hz,
         tracking=run.tracking if run else {},
         continuous=(run.continuous or None) if run else None, monte_carlo=mc,
-        periodic=periodic.metrics if periodic else None)
+        periodic=periodic.metrics if periodic else None,
+        repetitive=repetitive_recheck(plant, c, loop, opts, name) if c.repetitive else None)
+    if c.repetitive is not None and not periodic:
+        warnings.append("the controller's repetitive controller is simulated in the periodic "
+                        "scenario only; the other scenarios run the loop without it")
     ran = run or periodic
     settings: dict[str, object] = {} if ran is None else dict(
         saturation=ran.saturation, hysteresis=ran.hysteresis)
@@ -230,7 +240,9 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
     warnings += block_warnings
     for r in runs:
         own = plant_checks(r.requirements, r.metrics, r.spans, r.name) + periodic_checks(
-            r.requirements, r.metrics.periodic, r.spans.get(PERIODIC), r.name)
+            r.requirements, r.metrics.periodic, r.spans.get(PERIODIC), r.name) + (
+            repetitive_checks(r.metrics.repetitive, c.repetitive.margin if c.repetitive
+                              else None, r.name))
         checks += own
         plants.append(PlantVerification(name=r.name, passed=all(ch.passed for ch in own),
                                         metrics=r.metrics))

@@ -26,6 +26,7 @@ from fts_tool.verify.requirements import load_requirements
 from fts_tool.verify.surface import load_surface, surface_from_dict
 
 from ..conftest import EXAMPLES, FTS_PLANT, one_line_error, run_fts, write_json
+from ..reference import repetitive_check as ref
 
 FS = 50e3
 MICROGRID = EXAMPLES / "fts_zhu2019" / "microgrid.toml"
@@ -209,6 +210,28 @@ def test_cli_periodic_option_errors(tmp_path: Path, args, needle):
     r = run_fts("verify", str(pfile), str(cfile), "-o", str(out), *args)
     assert r.code == 2 and one_line_error(r) and needle in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_verify_rechecks_the_condition_on_its_plants(quick):
+    """verify re-checks the repetitive controller's condition on the loop that runs on each
+    plant it is given: on the design plant it is the design's value; a learning gain of 1.8
+    (designed with no margin) on the plant with 30 us more delay breaks it (above 1: the gate
+    fails), and python-control (tests/reference) finds the same values."""
+    plant, c = quick
+    rep = check(plant, c, options=VerifyOptions(hysteresis=0.0)).artefact
+    assert rep.metrics.repetitive.worst == pytest.approx(c.repetitive.worst_condition, rel=1e-6)
+    assert "periodic scenario only" in " ".join(rep.warnings)
+    bold = design_repetitive(tune_pid(plant, method="lp", dob_cutoff_hz=None,
+                                      ff_cutoff_hz=None).artefact, plant, repetitive_hz=250.0,
+                             repetitive_gain=1.8, repetitive_margin=0.0).artefact
+    late = json.loads(json.dumps(FTS_PLANT))
+    late["model"]["delay_s"] = 30e-6
+    rep = check(parse_artefact(late, "plant"), bold,
+                options=VerifyOptions(hysteresis=0.0)).artefact
+    by = {ch.name: ch for ch in rep.checks}
+    assert not by["repetitive_stable"].passed and by["repetitive_stable"].kind == "gate"
+    worst, at = ref.worst(late, json.loads(dumps_artefact(bold)), [3215.0])["model"]
+    assert worst > 1.0 and rep.metrics.repetitive.worst == pytest.approx(worst, abs=2e-3)
 
 
 def test_report_v3_is_upgraded():
