@@ -9,6 +9,7 @@ controller (``repetitive``).
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
@@ -455,6 +456,13 @@ class RepetitiveDesign(Frozen):
         if n != (1 if self.interpolation == "none" else 4):
             raise ValueError(f"expected {'1' if self.interpolation == 'none' else '4'} "
                              f"interpolation taps for {self.interpolation!r}, found {n}")
+        # the offset follows from N and the taps: floor(N) - (1 with the fractional delay) - m
+        whole = math.floor(self.period_samples + 1e-9)
+        expected = whole - (0 if n == 1 else 1) - (len(self.q_taps) - 1) // 2
+        if self.delay_offset_samples != expected:
+            raise ValueError(f"expected delay_offset_samples = {expected} for a period of "
+                             f"{self.period_samples:g} samples and {len(self.q_taps)} Q taps, "
+                             f"found {self.delay_offset_samples}")
         if self.delay_offset_samples <= self.learning_lead_samples:
             raise ValueError(f"expected the delay offset ({self.delay_offset_samples}) to "
                              f"exceed the learning lead ({self.learning_lead_samples})")
