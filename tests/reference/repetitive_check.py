@@ -93,13 +93,23 @@ def _loop_settings(controller: dict) -> tuple[int, float]:
     return int(design.get("computation_delay_samples", 0)), float(design.get("hold_delay_s", 0))
 
 
-def model_closed_loop(plant: dict, controller: dict, w: np.ndarray, q: int = 200
+def fine_steps(delay_s: float, dt: float, most: int = 200) -> int:
+    """The fewest fine steps per sample (at most ``most``) on which the delay is whole."""
+    for q in range(1, most + 1):
+        x = delay_s / (dt / q)
+        if abs(x - round(x)) < 1e-6:
+            return q
+    return most
+
+
+def model_closed_loop(plant: dict, controller: dict, w: np.ndarray
                       ) -> tuple[np.ndarray, float]:
     """T on w from the plant's model (and the delay rounding, s)."""
     dt, blocks = _blocks(controller)
     m, hold = _loop_settings(controller)
     num, den, delay = model_of(plant)
-    pd, rounding = lifted_zoh(num, den, max(delay - hold, 0.0), dt, q if delay > hold else 1)
+    rest = max(delay - hold, 0.0)
+    pd, rounding = lifted_zoh(num, den, rest, dt, fine_steps(rest, dt))
     p = _response(control.tf(pd), w) * np.exp(-1j * w * dt * m)
     return closed_loop(blocks, p, w), rounding
 

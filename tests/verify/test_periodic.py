@@ -139,11 +139,15 @@ def test_form_error_map_bins(quick):
 
 
 def test_surface_example_gives_its_map_and_figures(quick, tmp_path: Path):
-    """The micro-grid of the example (1 mm radius here at 250 revolutions per second): the
-    form-error figures are in the HTML report, and PV/RMS are those of the simulated error."""
+    """The micro-grid of the example (0.25 mm radius here, 250 revolutions per second): PV
+    and RMS of the form error are those of the simulated error, the map and the convergence
+    are figures of the HTML report, and the CLI reports the surface."""
+    from fts_tool.plots import figure_bytes
+    from fts_tool.plots.html import report_html
+    from fts_tool.plots.verify import verify_figures
+
     plant, c = quick
-    surface = load_surface(MICROGRID)
-    small = Surface(0.25e-3, surface.terms, name="micro-grid")  # a slower tool path
+    small = Surface(0.25e-3, load_surface(MICROGRID).terms, name="micro-grid")
     res = check(plant, c, options=VerifyOptions(scenarios=("periodic",), revolutions=6,
                                                 surface=small, feed_m=1e-6, hysteresis=0.0))
     m = res.artefact.metrics.periodic["pid+rc"]
@@ -154,20 +158,22 @@ def test_surface_example_gives_its_map_and_figures(quick, tmp_path: Path):
     assert m.form_error_rms_m == pytest.approx(np.sqrt(np.mean(f**2)), rel=1e-12)
     assert tr.form_map.radius_m is not None
     assert tr.form_map.radius_m[0] == pytest.approx(0.25e-3 - 0.5e-6, rel=1e-3)
+    figs = verify_figures(res)
+    periodic = {k: v for k, v in figs.items() if "form_error" in k or "periodic" in k}
+    assert set(periodic) == {"form_error_pid", "form_error_pid_rc", "periodic_convergence"}
+    assert figure_bytes(periodic["form_error_pid_rc"], "png")[:4] == b"\x89PNG"
+    page = report_html(res.artefact, {"form_error_pid_rc": periodic["form_error_pid_rc"]})
+    assert "form_error_pid_rc" in page and "form error PV / RMS" in page and "<svg" in page
     pfile = write_json(tmp_path / "plant.json", FTS_PLANT)
     cfile = tmp_path / "c.json"
     cfile.write_text(dumps_artefact(c))
     sfile = tmp_path / "grid.toml"
     sfile.write_text(MICROGRID.read_text().replace("1e-3", "0.25e-3"))
     r = run_fts("verify", str(pfile), str(cfile), "--scenario", "periodic", "--surface",
-                str(sfile), "--feed", "1um", "--revolutions", "4", "--hysteresis", "0", "--plots",
-                str(tmp_path / "plots"), "--plot-format", "svg", "-o", str(tmp_path / "r.json"))
+                str(sfile), "--feed", "1um", "--revolutions", "4", "--hysteresis", "0", "-o",
+                str(tmp_path / "r.json"))
     assert r.code == 0, r.stderr
     assert "form error PV / RMS" in r.stderr
-    files = {p.name for p in (tmp_path / "plots").iterdir()}
-    assert {"form_error_pid.svg", "form_error_pid_rc.svg", "periodic_convergence.svg"} <= files
-    page = (tmp_path / "plots" / "report.html").read_text()
-    assert "form_error_pid_rc" in page and "form error PV / RMS" in page
     rep = json.loads((tmp_path / "r.json").read_text())
     assert rep["schema"] == "fts.report/4"
     assert rep["plants"][0]["metrics"]["periodic"]["pid+rc"]["reference"] == "surface"
@@ -218,7 +224,8 @@ def test_verify_rechecks_the_condition_on_its_plants(quick):
     (designed with no margin) on the plant with 30 us more delay breaks it (above 1: the gate
     fails), and python-control (tests/reference) finds the same values."""
     plant, c = quick
-    rep = check(plant, c, options=VerifyOptions(hysteresis=0.0)).artefact
+    quiet = VerifyOptions(hysteresis=0.0, scenarios=("step",), continuous=False)
+    rep = check(plant, c, options=quiet).artefact
     assert rep.metrics.repetitive.worst == pytest.approx(c.repetitive.worst_condition, rel=1e-6)
     assert "periodic scenario only" in " ".join(rep.warnings)
     bold = design_repetitive(tune_pid(plant, method="lp", dob_cutoff_hz=None,
@@ -226,8 +233,7 @@ def test_verify_rechecks_the_condition_on_its_plants(quick):
                              repetitive_gain=1.8, repetitive_margin=0.0).artefact
     late = json.loads(json.dumps(FTS_PLANT))
     late["model"]["delay_s"] = 30e-6
-    rep = check(parse_artefact(late, "plant"), bold,
-                options=VerifyOptions(hysteresis=0.0)).artefact
+    rep = check(parse_artefact(late, "plant"), bold, options=quiet).artefact
     by = {ch.name: ch for ch in rep.checks}
     assert not by["repetitive_stable"].passed and by["repetitive_stable"].kind == "gate"
     worst, at = ref.worst(late, json.loads(dumps_artefact(bold)), [3215.0])["model"]
