@@ -16,14 +16,13 @@ Run: python benchmarks/repetitive.py
 from __future__ import annotations
 
 import os
-import resource
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from verify import timed  # benchmarks/verify.py: this script's directory is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANT = ROOT / "examples" / "fts_zhu2019" / "plant.json"
@@ -36,17 +35,6 @@ def best(fn, n: int = 3) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
-
-
-def timed(cmd: list[str]) -> tuple[float, float]:
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    wall = time.perf_counter() - t0
-    if r.returncode not in (0, 1):
-        raise SystemExit(f"{' '.join(cmd)} failed ({r.returncode}): {r.stderr}")
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main() -> None:

@@ -37,7 +37,8 @@ from ..artefacts import IffSpecs, PidSpecs
 from ..errors import InputError
 from ..io import read_toml
 
-__all__ = ["Requirements", "load_requirements", "requirements_from_specs", "SCENARIO_KEYS",
+__all__ = ["Requirements", "load_requirements", "requirements_from_specs", "only_table",
+           "SCENARIO_KEYS",
            "STEP_KEYS", "PERIODIC_KEYS", "DEFAULT_SETTLING_BAND_PCT"]
 
 SCENARIO_KEYS = ("tracking_error_max_m", "rms_error_max_m")
@@ -176,17 +177,22 @@ def _scenario_tables(value: Any, where: str) -> dict[str, dict[str, float]]:
     return out
 
 
+def only_table(data: dict[str, Any], name: str, where: str) -> dict[str, Any]:
+    """The one top-level table ``[name]`` of a decoded TOML file (any other is an error)."""
+    unknown_top = set(data) - {name}
+    if unknown_top:
+        raise InputError(f"unknown table(s) {sorted(unknown_top)}; expected [{name}]",
+                         where=where)
+    table = data.get(name)
+    if not isinstance(table, dict):
+        raise InputError(f"expected a [{name}] table", where=where)
+    return table
+
+
 def load_requirements(path: str | os.PathLike[str]) -> Requirements:
     """Read the ``[requirements]`` table of a TOML file."""
     where = str(path)
-    data = read_toml(path)
-    unknown_top = set(data) - {"requirements"}
-    if unknown_top:
-        raise InputError(f"unknown table(s) {sorted(unknown_top)}; expected [requirements]",
-                         where=where)
-    table = data.get("requirements")
-    if not isinstance(table, dict):
-        raise InputError("expected a [requirements] table", where=where)
+    table = only_table(read_toml(path), "requirements", where)
     values: dict[str, Any] = {}
     scenarios: dict[str, dict[str, float]] = {}
     for key, value in table.items():

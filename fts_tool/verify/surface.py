@@ -38,6 +38,7 @@ import numpy as np
 from ..errors import InputError
 from ..io import read_toml
 from ..sim.surface import TERM_KINDS, PolarMap, Surface, SurfaceTerm
+from .requirements import only_table
 
 __all__ = ["load_surface", "surface_from_dict"]
 
@@ -112,13 +113,7 @@ def _polar(table: Any, where: str) -> PolarMap:
 
 def surface_from_dict(data: dict[str, Any], where: str = "${surface}") -> Surface:
     """A :class:`fts_tool.sim.Surface` from the decoded TOML (module docstring)."""
-    unknown_top = set(data) - {"surface"}
-    if unknown_top:
-        raise InputError(f"unknown table(s) {sorted(unknown_top)}; expected [surface]",
-                         where=where)
-    table = data.get("surface")
-    if not isinstance(table, dict):
-        raise InputError("expected a [surface] table", where=where)
+    table = only_table(data, "surface", where)
     unknown = set(table) - {"name", "aperture_radius_m", "terms", "polar"}
     if unknown:
         raise InputError(f"unknown key(s) {sorted(unknown)}; valid keys: name, "
