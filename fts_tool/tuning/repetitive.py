@@ -28,8 +28,9 @@ the lightly damped modes) and on its measured FRF (its lines); an FRF that stops
 Nyquist frequency says nothing above it, so there the check assumes |T| no larger than its
 largest measured value and requires |Q H| (1 + k |L| max|T|) < 1 - margin (stated in the
 notes). The design requires the worst value to stay at or below 1 - ``repetitive_margin``.
-The Q cut-off is given, or (default) the highest on a geometric ladder from 0.2 fs down that
-meets it, refined by bisection.
+The Q cut-off is given (and refused, exit 1, when it breaks the condition), or (default) the
+highest that meets it on a geometric ladder from the designed loop's -3 dB bandwidth (above
+it L would have to amplify; at most 0.2 fs) down, refined by bisection.
 """
 
 from __future__ import annotations
@@ -79,7 +80,8 @@ class RepetitiveOptions:
 
     ``repetitive_hz`` is the revolution frequency F (the spindle's revolutions per second);
     ``repetitive_q_cutoff_hz`` the cut-off of Q (None: the highest that meets the condition
-    with the margin); ``repetitive_gain`` k in (0, 2); ``repetitive_margin`` in [0, 0.9]: the
+    with the margin, from the designed loop's -3 dB bandwidth down); ``repetitive_gain`` k in
+    (0, 2); ``repetitive_margin`` in [0, 0.9]: the
     condition must stay at or below 1 - margin; ``learning_half_taps`` M (L has 2M + 1 taps,
     M of lead; at most N/8); ``use_frf`` designs L on the first plant's measured FRF (also
     when it has no model); ``plant_labels`` name the plants in messages and records.
