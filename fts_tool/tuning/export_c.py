@@ -104,13 +104,19 @@ def repetitive_c(controller: Controller) -> list[str]:
         "/* Call fts_rc_step() once per sample with e = r - y (measured) and add its result to "
         "the reference of the feedback and the feedforward. */",
         f"/* Memory: {f.memory_doubles} doubles ({8 * f.memory_doubles} bytes) of state. */",
+        f"#define FTS_RC_PERIOD_SAMPLES {rc.period_samples!r}",
+        f"#define FTS_RC_Q_CUTOFF_HZ {rc.q_cutoff_hz!r}",
+        f"#define FTS_RC_Q_HALF_TAPS {f.q_half_length}  /* Q has 2 m + 1 zero-phase taps */",
+        f"#define FTS_RC_MEMORY_DOUBLES {f.memory_doubles}",
         f"#define FTS_RC_NG {g.size}",
         f"#define FTS_RC_D0 {f.delay_offset}",
         f"#define FTS_RC_NL {len(rc.learning_taps)}",
         f"#define FTS_RC_LEAD {f.learning_lead}",
         "#define FTS_RC_NV (FTS_RC_D0 + FTS_RC_NG - FTS_RC_LEAD - 1)",
         f"#define FTS_RC_GAIN {f.learning_gain!r}",
-        "/* g = Q times the fractional delay: w[n] = sum_j g[j] v[n - D0 - j] */",
+        "/* g = Q times the fractional delay (" + (
+            "none: N is an integer" if rc.interpolation == "none" else
+            "cubic Lagrange over 4 taps") + "): w[n] = sum_j g[j] v[n - D0 - j] */",
         *_array("fts_rc_g", "FTS_RC_NG", g),
         "/* L = sum_i l[i] z^(LEAD - i): v[n - LEAD] = w[n - LEAD] + GAIN sum_i l[i] e[n - i] */",
         *_array("fts_rc_l", "FTS_RC_NL", rc.learning_taps),
