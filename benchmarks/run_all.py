@@ -13,7 +13,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SCRIPTS = [("cli_startup.py", []), ("tune_pid.py", []), ("verify.py", ["500"]),
            ("demo.py", []), ("fe_check.py", []),
-           ("identify.py", ["--big"] if "--big" in sys.argv else []), ("mechanism.py", [])]
+           ("identify.py", ["--big"] if "--big" in sys.argv else []), ("mechanism.py", []),
+           ("repetitive.py", [])]
 
 
 def main() -> None:
