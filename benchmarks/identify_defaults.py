@@ -16,9 +16,9 @@ by this script's own numpy code, beside the best fixed order of the same code
 
 Reported per case, in two metrics computed here (the plain NRMSE, and the NRMSE weighted by
 the inverse smoothed magnitude that identify chooses on): the default's held-out error, the
-best fixed order's, their ratio (acceptance: <= 1.2), the default's structure, poles, delay, and any pole or zero whose
--3 dB bandwidth is below the line spacing (acceptance: none unless kept as a feature the
-data show), and the wall time of the default.
+best fixed order's, their ratio (acceptance: <= 1.2), the default's structure, poles,
+delay, and any pole or zero whose -3 dB bandwidth is below the line spacing (acceptance:
+none unless kept as a feature the data show), and the wall time of the default.
 
 Run: python benchmarks/identify_defaults.py [--sets fsm,daisy,motor] [--levels 100mV,...]
 """
