@@ -17,8 +17,8 @@ by this script's own numpy code, beside the best fixed order of the same code
 Reported per case, in two metrics computed here (the plain NRMSE, and the NRMSE weighted by
 the inverse smoothed magnitude that identify chooses on): the default's held-out error, the
 best fixed order's, their ratio (acceptance: <= 1.2), the default's structure, poles,
-delay, and any pole or zero whose -3 dB bandwidth is below the line spacing (acceptance:
-none unless kept as a feature the data show), and the wall time of the default.
+delay, and the poles and zeros whose -3 dB bandwidth is below the line spacing that the raw
+data do not show as a peak or a dip (acceptance: none), and the wall time of the default.
 
 Run: python benchmarks/identify_defaults.py [--sets fsm,daisy,motor] [--levels 100mV,...]
 """
@@ -80,15 +80,34 @@ def periodic_frf(u: np.ndarray, y: np.ndarray, period: int, skip: int) -> tuple[
     return k[exc], Y[exc] / U[exc]
 
 
-def _narrow(tf, df: float) -> int:
-    roots = np.concatenate([tf.poles, tf.zeros])
-    roots = roots[roots.imag > 0]
-    return int(np.count_nonzero(np.abs(roots.real) / np.pi < df))
+def _narrow(tf, df: float, f: np.ndarray | None = None, h: np.ndarray | None = None) -> int:
+    """Complex poles and zeros whose -3 dB bandwidth is below the line spacing ``df`` and
+    that the raw data do not show: no local maximum of |H| (a pole) or minimum (a zero) at
+    the two lines nearest to them. Without the data, every narrow one."""
+    count = 0
+    for kind, roots in (("pole", tf.poles), ("zero", tf.zeros)):
+        for r in roots[roots.imag > 0]:
+            if abs(r.real) / np.pi >= df:
+                continue
+            if f is None or h is None:
+                count += 1
+                continue
+            mag = np.abs(h)
+            k = int(np.searchsorted(f, r.imag / (2 * np.pi)))
+            shown = False
+            for i in (k - 1, k):
+                if 0 < i < mag.size - 1:
+                    peak = mag[i] > max(mag[i - 1], mag[i + 1])
+                    dip = mag[i] < min(mag[i - 1], mag[i + 1])
+                    shown |= peak if kind == "pole" else dip
+            count += not shown
+    return count
 
 
 def rel_nrmse(h: np.ndarray, m: np.ndarray) -> float:
     """NRMSE weighted by 1/|H| smoothed (running median over 1 % of the lines), floored at a
-    tenth of its median: written here from its definition, independently of fts."""
+    tenth of its median: a relative error (every decade of the response alike), written
+    here from its definition, independently of fts."""
     from scipy.ndimage import median_filter
 
     mag = np.abs(h)
@@ -106,7 +125,7 @@ def _score(result, f_val: np.ndarray, h_val: np.ndarray) -> tuple[float, float]:
 
 
 def _row(name: str, data, f_val: np.ndarray, h_val: np.ndarray, df: float,
-         orders: range) -> dict:
+         orders: range, quiet: bool = False) -> dict:
     from fts_tool.ident.identify import IdentifyOptions, identify
     from fts_tool.systems import model_tf
 
@@ -128,17 +147,29 @@ def _row(name: str, data, f_val: np.ndarray, h_val: np.ndarray, df: float,
     fit = auto.artefact.fit
     row = {"case": name, "default": e_auto, "best_fixed": fixed[best], "best_order": best,
            "ratio": e_auto / fixed[best], "default_rel": r_auto,
-           "best_fixed_rel": fixed_rel[best_rel], "ratio_rel": r_auto / fixed_rel[best_rel],
+           "best_fixed_rel": fixed_rel[best_rel], "best_order_rel": best_rel,
+           "ratio_rel": r_auto / fixed_rel[best_rel], "fixed": fixed, "fixed_rel": fixed_rel,
            "structure": auto.artefact.model.structure,
            "poles": len(tf.poles), "delay_us": auto.artefact.model.delay_s * 1e6,
-           "narrow": _narrow(tf, df), "flags": len(fit.flags), "wall_s": wall,
+           "narrow": _narrow(tf, df, np.asarray(data.freq_hz) if hasattr(data, "freq_hz")
+                             else np.asarray(auto.artefact.frf.freq_hz),
+                             np.asarray(data.h) if hasattr(data, "h") else
+                             np.asarray(auto.artefact.frf.re) + 1j *
+                             np.asarray(auto.artefact.frf.im)),
+           "flags": len(fit.flags), "wall_s": wall,
            "reported": fit.validation_nrmse}
-    print(f"{name:22s} plain: default {100 * e_auto:6.2f} % best fixed {100 * fixed[best]:6.2f} "
-          f"% ({best:2d}) ratio {row['ratio']:.2f} | relative: {100 * r_auto:6.2f} % vs "
-          f"{100 * fixed_rel[best_rel]:6.2f} % ({best_rel:2d}) ratio {row['ratio_rel']:.2f} | "
-          f"{row['structure']:8s} {row['poles']:2d} poles delay {row['delay_us']:7.1f} us "
-          f"narrow {row['narrow']} flags {row['flags']} {wall:5.1f} s", flush=True)
+    if not quiet:
+        _print(row)
     return row
+
+
+def _print(row: dict) -> None:
+    print(f"{row['case']:26s} plain: default {100 * row['default']:6.2f} % best fixed "
+          f"{100 * row['best_fixed']:6.2f} % ({row['best_order']:2d}) ratio {row['ratio']:.2f} | "
+          f"relative: {100 * row['default_rel']:6.2f} % vs {100 * row['best_fixed_rel']:6.2f} "
+          f"% ({row['best_order_rel']:2d}) ratio {row['ratio_rel']:.2f} | "
+          f"{row['structure']:8s} {row['poles']:2d} poles delay {row['delay_us']:7.1f} us "
+          f"narrow {row['narrow']} flags {row['flags']} {row['wall_s']:5.1f} s", flush=True)
 
 
 def fsm(levels: list[str]) -> list[dict]:
@@ -156,6 +187,10 @@ def fsm(levels: list[str]) -> list[dict]:
 
 
 def daisy() -> list[dict]:
+    """Two folds: the tool is given every other odd line of the record's DFT ratio as an
+    FRF and scored on the others, and the other way round; the figures are the folds'
+    means (one record has no other to hold out, and one fold's best of 10 orders is luck:
+    the resonances are narrower than the lines)."""
     from fts_tool.io import FrfTable
 
     d = np.loadtxt(DATA / "daisy" / "robot_arm.csv", delimiter=",", skiprows=1)
@@ -163,8 +198,27 @@ def daisy() -> list[dict]:
     odd = k % 2 == 1  # an odd multisine: the even lines are the measured input's distortion
     k, h = k[odd], h[odd]
     f = k / d.shape[0]  # cycles per sample (fs = 1)
-    return [_row("daisy robot arm", FrfTable(f[::2], h[::2]), f[1::2], h[1::2],
-                 2 * float(np.median(np.diff(f))), range(2, 21, 2))]
+    folds = [_row(f"daisy robot arm fold {i + 1}", FrfTable(f[a], h[a]), f[b], h[b],
+                  2 * float(np.median(np.diff(f))), range(2, 21, 2), quiet=True)
+             for i, (a, b) in enumerate(((slice(0, None, 2), slice(1, None, 2)),
+                                         (slice(1, None, 2), slice(0, None, 2))))]
+    row = {"case": "daisy robot arm (2 folds)"}
+    for key in ("default", "default_rel", "wall_s"):
+        row[key] = float(np.mean([r[key] for r in folds]))
+    for key in ("fixed", "fixed_rel"):
+        orders = set(folds[0][key]) & set(folds[1][key])
+        mean = {n: np.mean([r[key][n] for r in folds]) for n in orders}
+        best = min(mean, key=mean.get)
+        row["best_" + key] = float(mean[best])
+        row["best_order" + ("_rel" if key.endswith("rel") else "")] = best
+    row["ratio"] = row["default"] / row["best_fixed"]
+    row["ratio_rel"] = row["default_rel"] / row["best_fixed_rel"]
+    for key in ("narrow", "flags"):
+        row[key] = max(r[key] for r in folds)
+    row.update(structure=folds[0]["structure"], poles=folds[0]["poles"],
+               delay_us=folds[0]["delay_us"], reported=folds[0]["reported"])
+    _print(row)
+    return [row]
 
 
 def motor() -> list[dict]:

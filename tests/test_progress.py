@@ -76,8 +76,8 @@ def test_identify_reports_its_stages():
                                 noise=0.005, noise_relative=True, seed=0)
     rec = Recorder()
     identify(TimeSeries(fs, u, y), IdentifyOptions(fmin=10, fmax=5000, progress=rec))
-    rec.assert_complete("FRF estimate", "model fit", "order scan (relative weighting)",
-                        "order scan (variance weighting)", "nonlinearity check")
+    rec.assert_complete("FRF estimate", "model fit", "order scan (noise weighting)",
+                        "order scan (none weighting)", "nonlinearity check")
 
 
 class _Tty(io.StringIO):

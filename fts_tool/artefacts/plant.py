@@ -288,7 +288,7 @@ class StructureRow(Frozen):
     (unweighted) NRMSE and parameter count."""
 
     structure: Literal["fts3", "rational"]
-    weighting: Literal["none", "relative", "coherence", "variance"]
+    weighting: Literal["none", "noise", "coherence", "variance"]
     poles: int
     zeros: int
     delay_s: float = Field(ge=0)
@@ -344,7 +344,7 @@ class FitReport(Frozen):
                                                  "model magnitude at each frf line, dB")
     notes: list[str] = Field(default_factory=list)
     structure_scan: list[StructureRow] = Field(default_factory=list)
-    weighting: Literal["none", "relative", "coherence", "variance"] | None = Field(
+    weighting: Literal["none", "noise", "coherence", "variance"] | None = Field(
         default=None, description="the weighting of the fit written")
     estimator: Estimator | None = None
     validation_noise_nrmse: float | None = Field(default=None, description="the held-out "

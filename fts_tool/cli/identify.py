@@ -40,7 +40,7 @@ _MODEL = typer.Option("auto", "--model", help="auto (default: chosen by held-out
     "validation), fts3 (FTS paper Eq. 8) or rational.")
 
 _WEIGHTING = typer.Option("auto", "--weighting", help="auto (chosen by validation), "
-    "relative, none, coherence or variance (the data's noise).")
+    "noise (the data's noise, measured or estimated), none (plain), coherence or variance.")
 
 _HOLD = typer.Option("zoh", "--hold", help="How a time series' input reached the "
     "plant: zoh (a DAQ held each sample: the hold is taken out) or "

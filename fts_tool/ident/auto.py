@@ -3,20 +3,22 @@ validation, and the reasons.
 
 Candidates: the FTS paper's Eq. 8 (``fts3``, with its delay kept only when it helps) and a
 rational model (order scan, delay against right-half-plane zeros, supported poles and zeros:
-:mod:`~fts_tool.ident.select`), each fitted with every weighting the data allow: relative
-(below) and the noise weighting 1/sigma (sigma from the
-noise variance of the periods or of the sweep, a ``sigma`` column, or the coherence), capped
-so that no line weighs less than a tenth of the median weight: a coherence that dips at the
-dominant resonance (an H1 estimate's leakage bias) cannot drop that mode. Without noise
-information the fit is weighted relative to the response's own (smoothed) magnitude,
-floored at a tenth of its median (``relative``): the plain absolute error of a double
-integrator with modes three decades below its low-frequency lines fits those lines only.
+:mod:`~fts_tool.ident.select`), each fitted with two weightings:
 
-Every candidate is scored on the same figure, its held-out NRMSE (weighted by the inverse
-smoothed magnitude: :func:`~fts_tool.ident.quality.score_nrmse`; on the odd lines with the
+- ``noise`` (:func:`~fts_tool.ident.quality.noise_weights`): 1/sigma with sigma the lines'
+  noise as the data give it (the spread between periods, the sweep's differences, a
+  ``sigma`` column, the coherence) or as estimated from the lines' fourth differences, never
+  below 1 % of |H| and no line weighing less than a tenth of the median weight: a coherence
+  that dips at the dominant resonance (an H1 estimate's leakage bias) cannot drop that mode,
+  and a double integrator whose modes lie three decades below its low-frequency lines is
+  fitted over its whole band;
+- ``none``: the plain absolute error, what the plain NRMSE measures.
+
+Every candidate is scored on the same figure, its held-out NRMSE weighted by the held-out
+lines' noise (:func:`~fts_tool.ident.quality.score_nrmse`; on the odd lines with the
 structure fitted on the even ones, or on a validation record), and the one with the fewest
-parameters within ``ORDER_TOLERANCE`` of the best is written; ties go to the fit without
-noise weights. The fits written are refitted on every line.
+parameters within ``ORDER_TOLERANCE`` of the best is written; ties go to the noise-weighted
+fit. The fits written are refitted on every line.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from .fts3 import Fts3Fit, fit_fts3
-from .quality import magnitude_weights, score_nrmse
+from .quality import noise_weights, score_nrmse
 from .rational import RationalFit
 from .select import (
     DELAY_MARGIN,
@@ -41,11 +43,10 @@ from .select import (
 )
 
 __all__ = ["Candidate", "WEIGHTINGS", "STRUCTURES", "fts3_candidate", "rational_candidate",
-           "choose", "WEIGHT_FLOOR"]
+           "choose", "weights"]
 
-WEIGHTINGS = ("auto", "none", "relative", "coherence", "variance")
+WEIGHTINGS = ("auto", "noise", "none", "coherence", "variance")
 STRUCTURES = ("auto", "fts3", "rational")
-WEIGHT_FLOOR = 0.1  # no line's weight below this fraction of the median weight
 
 
 @dataclass
@@ -54,7 +55,7 @@ class Candidate:
     and its parameter count."""
 
     structure: Literal["fts3", "rational"]
-    weighting: Literal["none", "relative", "coherence", "variance"]
+    weighting: Literal["none", "noise", "coherence", "variance"]
     fit: Fts3Fit | RationalFit
     holdout: float
     params: int
@@ -71,15 +72,10 @@ class Candidate:
 
 
 def weights(h: NDArray[np.complex128], sigma: NDArray[np.float64] | None,
-            relative: bool = False) -> NDArray[np.float64]:
-    """1/sigma with the floor ``WEIGHT_FLOOR`` x the median weight; without sigma, the
-    relative weights (:func:`~fts_tool.ident.quality.magnitude_weights`) or ones."""
-    if sigma is None:
-        w0 = magnitude_weights(h) if relative else np.ones(h.size)
-        return w0 / np.max(w0)
-    w = 1.0 / sigma
-    w = np.maximum(w, WEIGHT_FLOOR * float(np.median(w)))
-    return w / np.max(w)
+            plain: bool = False) -> NDArray[np.float64]:
+    """The fit's weights: ones (``plain``) or :func:`~fts_tool.ident.quality.noise_weights`
+    (with the lines' measured sigma, or estimated from them)."""
+    return np.ones(h.size) if plain else noise_weights(h, sigma)
 
 
 def _split(d: FitLines, val: FitLines | None) -> tuple[FitLines, FitLines]:
@@ -88,8 +84,8 @@ def _split(d: FitLines, val: FitLines | None) -> tuple[FitLines, FitLines]:
     return d.take(slice(0, None, 2)), d.take(slice(1, None, 2))
 
 
-def _plain(h: NDArray[np.complex128], m: NDArray[np.complex128]) -> float:
-    return score_nrmse(h, m)
+def _score(d: FitLines, m: NDArray[np.complex128]) -> float:
+    return score_nrmse(d.h, m, d.s)
 
 
 def fts3_candidate(d: FitLines, weighting: Any, val: FitLines | None,
@@ -128,7 +124,7 @@ def fts3_candidate(d: FitLines, weighting: Any, val: FitLines | None,
     notes = []
     first = fit_fts3(fit_set.f, fit_set.h, wl_fit, estimate_delay=estimate_delay,
                      max_nfev=200)
-    v_first = _plain(vset.h, first.response(vset.f))
+    v_first = _score(vset, first.response(vset.f))
     if beat is not None and v_first > 2 * beat:
         notes.append(f"fts3: held-out error {100 * v_first:.3g} %, more than twice the best "
                      "of the other structures: not refitted")
@@ -136,7 +132,7 @@ def fts3_candidate(d: FitLines, weighting: Any, val: FitLines | None,
     held, keep = v_first, estimate_delay and first.delay_s > 0
     if estimate_delay:
         without = fit_fts3(fit_set.f, fit_set.h, wl_fit, estimate_delay=False, max_nfev=200)
-        v0 = _plain(vset.h, without.response(vset.f))
+        v0 = _score(vset, without.response(vset.f))
         keep = first.delay_s > 0 and v_first < (1 - DELAY_MARGIN) * v0
         notes.append(f"fts3: delay {first.delay_s * 1e6:.4g} us changes the held-out error "
                      f"from {100 * v0:.3g} % (without) to {100 * v_first:.3g} % (with): "
@@ -187,5 +183,4 @@ def choose(cands: list[Candidate]) -> Candidate:
 
     best = max(min(c.holdout for c in cands), SCORE_FLOOR)
     ok = [c for c in cands if c.holdout <= (1 + ORDER_TOLERANCE) * best]
-    return min(ok, key=lambda c: (c.params, c.weighting in ("coherence", "variance"),
-                                  c.holdout))
+    return min(ok, key=lambda c: (c.params, c.weighting == "none", c.holdout))

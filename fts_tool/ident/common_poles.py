@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..progress import Progress
-from .quality import magnitude_weights, score_nrmse
+from .quality import noise_weights, score_nrmse
 from .rational import RationalFit
 from .select import (
     DELAY_MARGIN,
@@ -280,8 +280,8 @@ def fit_common_poles(f: NDArray[np.float64], H: NDArray[np.complex128],
     H : (m, c) ndarray
         One channel per column (each in its own units).
     W : (m, c) ndarray, optional
-        Weights 1/sigma (default: each channel's relative weights,
-        :func:`~fts_tool.ident.quality.magnitude_weights`).
+        Weights 1/sigma (default: each channel's noise weights, the noise estimated from
+        its lines: :func:`~fts_tool.ident.quality.noise_weights`).
     n_poles : int, optional
         The number of shared poles (default: chosen by the order scan).
     estimate_delay : bool
@@ -304,7 +304,7 @@ def fit_common_poles(f: NDArray[np.float64], H: NDArray[np.complex128],
         Too few lines, or every fit failed.
     """
     H = np.asarray(H, complex).reshape(f.size, -1)
-    W = np.column_stack([magnitude_weights(H[:, j]) for j in range(H.shape[1])]) \
+    W = np.column_stack([noise_weights(H[:, j]) for j in range(H.shape[1])]) \
         if W is None else np.asarray(W, float).reshape(H.shape)
     train = _Lines(np.asarray(f, float), H, W)
     if validation is not None:

@@ -52,7 +52,14 @@ from .frf import FrfEstimate, estimate_frf, without_hold
 from .fts3 import Fts3Fit
 from .measure import DISTORTION_EXCESS_DB, DISTORTION_LEVEL_DB, nonlinear_distortion_db
 from .multichannel import channel_table, identify_channels
-from .quality import fit_quality, line_sigma, line_weights, score_nrmse
+from .quality import (
+    estimated_sigma,
+    fit_quality,
+    line_sigma,
+    line_weights,
+    noise_weights,
+    score_nrmse,
+)
 from .rational import RationalFit
 from .screen import isolated_outliers
 from .select import MAX_POLES, FitLines, RationalOptions
@@ -125,9 +132,19 @@ class _Lines:
                  NDArray[np.float64] | None] | None
     sigma_source: str | None = None  # "variance" or "coherence": where sigma comes from
 
-    def fit_lines(self, sigma: NDArray[np.float64] | None = None, relative: bool = False
+    def fit_lines(self, sigma: NDArray[np.float64] | None = None, plain: bool = False
                   ) -> FitLines:
-        return FitLines(self.est.freq_hz, self.h, weights(self.h, sigma, relative))
+        """The lines with a fit's weights (plain, or from ``sigma``: estimated when None) and
+        their own noise for scoring."""
+        return FitLines(self.est.freq_hz, self.h, weights(self.h, sigma, plain),
+                        self.measured_sigma)
+
+    @property
+    def measured_sigma(self) -> NDArray[np.float64] | None:
+        """The lines' noise where the data measure it (periods, a sweep's differences, a
+        sigma column), else None: the score then estimates it from the lines (a coherence
+        that dips at a leaky resonance is bias, not noise)."""
+        return self.sigma if self.sigma_source == "variance" else None
 
 
 def _column(a: NDArray | None, j: int) -> NDArray | None:
@@ -342,26 +359,24 @@ def _screened(ln: _Lines) -> list[ScreenedLines]:
 
 
 def _weightings(ln: _Lines, asked: str) -> list[tuple[str, NDArray[np.float64] | None]]:
-    """The weightings to try: (name, sigma) pairs."""
-    if asked in ("none", "relative"):
-        return [(asked, None)]
+    """The weightings to try: (name, the lines' sigma or None: estimated from the lines)."""
+    if asked == "none":
+        return [("none", None)]
     if asked == "auto":
-        out: list[tuple[str, NDArray[np.float64] | None]] = [("relative", None)]
-        if ln.sigma is not None and ln.sigma_source is not None:
-            out.append((ln.sigma_source, ln.sigma))
-        return out
+        return [("noise", ln.measured_sigma), ("none", None)]
+    if asked == "noise":
+        return [("noise", ln.measured_sigma)]
     if asked == "coherence":
         if ln.coherence is None:
             raise InputError("the data carry no coherence to weight by (expected a measured "
                              "FRF with a coherence column, or a noise-excited record)",
-                             where="${weighting}", hint="weight by relative or variance")
-        sig = line_sigma(ln.h, ln.coherence, None, ln.est.n_averages)
-        return [("coherence", sig)]
+                             where="${weighting}", hint="weight by noise or none")
+        return [("coherence", line_sigma(ln.h, ln.coherence, None, ln.est.n_averages))]
     if ln.sigma_source != "variance":
         raise InputError("the data carry no noise variance to weight by (expected several "
                          "periods of a periodic excitation, a single sweep, or a measured FRF "
                          "with a sigma column)", where="${weighting}",
-                         hint="weight by relative or coherence")
+                         hint="weight by noise (estimated from the lines) or none")
     return [("variance", ln.sigma)]
 
 
@@ -376,8 +391,8 @@ def _candidates(ln: _Lines, val: _Lines | None, opts: IdentifyOptions,
                             progress=opts.progress)
     weightings = _weightings(ln, opts.weighting)
     for name, sigma in weightings:
-        d = ln.fit_lines(sigma, relative=name == "relative")
-        vd = val.fit_lines(None) if val is not None else None
+        d = ln.fit_lines(sigma, plain=name == "none")
+        vd = val.fit_lines(val.measured_sigma) if val is not None else None
         if opts.model in ("auto", "rational"):
             prog = opts.progress
             if prog is not None and len(weightings) > 1:  # a stage per weighting
@@ -404,8 +419,9 @@ def _model_of(c: Candidate, ln: _Lines) -> tuple[PlantModel, dict[str, float], l
     """The chosen candidate's model, parameter std, warnings and notes."""
     if isinstance(c.fit, RationalFit):
         model = _zpk_model(c.fit)
-        noise = c.weighting in ("coherence", "variance")
-        d = ln.fit_lines(ln.sigma if noise else None, relative=c.weighting == "relative")
+        sig = line_sigma(ln.h, ln.coherence, None, ln.est.n_averages) \
+            if c.weighting == "coherence" else ln.measured_sigma
+        d = ln.fit_lines(sig, plain=c.weighting == "none")
         unc = rational_uncertainty(d.f, d.h, d.w, model_tf(model).response_hz(d.f),
                                    c.fit.zeros, c.fit.poles)
         if unc is not None:
@@ -423,14 +439,19 @@ def _why(chosen: Candidate, cands: list[Candidate]) -> str:
             + (f" (also tried: {others})" if others else ""))
 
 
-def _noise_floor(val: _Lines | None, ln: _Lines) -> float | None:
-    """The held-out NRMSE a perfect model would have: the held-out lines' own noise."""
-    src = val if val is not None else ln
-    if src.sigma is None or src.sigma_source is None:
-        return None
-    sig = src.sigma if val is not None else src.sigma[1::2]
-    h = src.h if val is not None else src.h[1::2]
-    return float(np.linalg.norm(sig) / np.linalg.norm(h))
+def _noise_floor(val: _Lines | None, ln: _Lines) -> float:
+    """The held-out score a perfect model would have: the held-out lines' own noise (as
+    measured, or estimated from them), in the score's terms (the larger of the plain and the
+    noise-weighted figure)."""
+    if val is not None:
+        h, s = val.h, val.measured_sigma
+    else:
+        h = ln.h[1::2]
+        s = None if ln.measured_sigma is None else ln.measured_sigma[1::2]
+    sig = estimated_sigma(h) if s is None else s
+    w = noise_weights(h, sig)
+    return max(float(np.linalg.norm(sig) / np.linalg.norm(h)),
+               float(np.linalg.norm(w * sig) / np.linalg.norm(w * h)))
 
 
 def _flags(held: float | None, limit: float, floor: float | None, c: Candidate) -> list[str]:
@@ -468,7 +489,7 @@ def _report(ln: _Lines, chosen: Candidate, model: PlantModel, param_std: dict[st
     m = model_tf(model).response_hz(f)
     if val is not None:
         vm = model_tf(model).response_hz(val.est.freq_hz)
-        held: float | None = score_nrmse(val.h, vm)
+        held: float | None = score_nrmse(val.h, vm, val.measured_sigma)
         val_note: str | None = "the validation data"
     else:
         held = chosen.holdout if np.isfinite(chosen.holdout) else None

@@ -109,7 +109,7 @@ def _channel(m: MatrixLines, j: int, o: int, i: int, fit: CommonFit, names: tupl
                     max_phase_error_deg=q.max_phase_error_deg, lines_used=int(f.size),
                     validation_nrmse=fit.holdout_channels[j], validation=val_what,
                     modes=_modes(rf.poles), method="vector fitting, common poles",
-                    weighting="relative")
+                    weighting="noise")
     return PlantChannel(output=names[0][o], input=names[1][i], units=units, model=model,
                         frf=FrfData(freq_hz=f.tolist(), re=h.real.tolist(),
                                     im=h.imag.tolist()), fit=rep)
@@ -187,8 +187,8 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                                 freq_hz=[float(v) for v in x[:100]])
                   for why, x in m.screened if x.size],
         order_scan=scan, modes=_modes(fit.poles), notes=list(data.notes) + fit.notes,
-        warnings=fit.warnings, weighting="relative", estimator=est,
-        structure_scan=[StructureRow(structure="rational", weighting="relative", poles=n_p,
+        warnings=fit.warnings, weighting="noise", estimator=est,
+        structure_scan=[StructureRow(structure="rational", weighting="noise", poles=n_p,
                                      zeros=n_p - 1, delay_s=fit.delay,
                                      parameters=n_p * (1 + len(pairs)) + int(fit.delay > 0),
                                      validation_nrmse=fit.holdout, chosen=True)],

@@ -15,9 +15,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse",
-           "magnitude_weights", "score_nrmse", "MAGNITUDE_FLOOR"]
+           "noise_weights", "score_nrmse", "estimated_sigma", "smoothed_magnitude",
+           "NOISE_FLOOR"]
 
-MAGNITUDE_FLOOR = 0.1  # of the median smoothed magnitude: the floor of the relative weights
+NOISE_FLOOR = 0.01  # of the smoothed magnitude: the least noise a line is taken to have
 
 
 @dataclass(frozen=True)
@@ -79,24 +80,44 @@ def line_weights(h: NDArray[np.complex128], coherence: NDArray[np.float64] | Non
     return np.abs(h) / sig
 
 
-def magnitude_weights(h: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """1/|H| smoothed (a running median over a hundredth of the lines, at least 5), floored
-    at ``MAGNITUDE_FLOOR`` times its median: weights under which every part of the response
-    counts in proportion to its own size (a double integrator's modes three decades down as
-    much as its low-frequency lines), while a narrow resonance keeps its peak's weight and a
-    deep notch or a noise-level roll-off cannot dominate."""
+def smoothed_magnitude(h: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """|H| as a running median over a hundredth of the lines (at least 5)."""
     from scipy.ndimage import median_filter
 
     mag = np.abs(np.asarray(h))
     size = max(5, mag.size // 100) | 1
-    smooth = np.asarray(median_filter(mag, size=min(size, mag.size), mode="nearest"), float)
-    floor = MAGNITUDE_FLOOR * float(np.median(smooth))
-    return 1.0 / np.maximum(smooth, max(floor, 1e-300))
+    return np.asarray(median_filter(mag, size=min(size, mag.size), mode="nearest"), float)
 
 
-def score_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128]) -> float:
-    """The NRMSE every choice of identify is made on: ||w (H - M)|| / ||w H|| with the
-    :func:`magnitude_weights` of H (for a response of modest dynamic range, the plain NRMSE).
-    """
-    w = magnitude_weights(h)
-    return weighted_nrmse(h, model, w)
+def estimated_sigma(h: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """The noise of each line estimated from the lines themselves: the square root of the
+    fourth-difference variance (:func:`~fts_tool.ident.frf.difference_variance`)."""
+    from .frf import difference_variance
+
+    return np.sqrt(np.maximum(difference_variance(np.asarray(h, complex)), 0.0))
+
+
+def noise_weights(h: NDArray[np.complex128], sigma: NDArray[np.float64] | None = None
+                  ) -> NDArray[np.float64]:
+    """1/sigma per line, sigma the noise given (the spread between periods, a sweep's
+    differences, a ``sigma`` column) or estimated from the lines (:func:`estimated_sigma`:
+    a leakage-biased resonance, smooth, is not taken for noise as an H1 coherence takes it),
+    at least ``NOISE_FLOOR`` of the smoothed magnitude (no line is asked to fit better than
+    1 % of its size: noise-free data are weighted relative to the response, every decade of
+    it alike); normalised to a largest weight of 1."""
+    s = estimated_sigma(h) if sigma is None else np.asarray(sigma, float)
+    w = 1.0 / np.maximum(np.maximum(s, NOISE_FLOOR * smoothed_magnitude(h)), 1e-300)
+    return w / np.max(w)
+
+
+def score_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128],
+                sigma: NDArray[np.float64] | None = None) -> float:
+    """The NRMSE every choice of identify is made on: the larger of the plain NRMSE
+    ||H - M|| / ||H|| and the noise-weighted one ||w (H - M)|| / ||w H|| (the
+    :func:`noise_weights` of H, with the lines' ``sigma`` when known). A model must be
+    right in both: the plain NRMSE of a double integrator sees only its lowest lines and
+    passes a model without its modes three decades down; the noise-weighted one, with a
+    noise estimated from lines that do not resolve a resonance, can pass a model without
+    that resonance. For a response of constant noise and modest range the two agree."""
+    plain = float(np.linalg.norm(h - model) / np.linalg.norm(h))
+    return max(plain, weighted_nrmse(h, model, noise_weights(h, sigma)))

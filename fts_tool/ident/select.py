@@ -4,11 +4,13 @@ compared against right-half-plane zeros, and only the poles and zeros the data s
 Validation: on a separate data set when one is given, else on the odd lines with the model
 fitted on the even ones (isolated outlier lines have been screened out before, so the odd
 lines are a fair held-out set). Every choice here is made on one figure, the **held-out
-NRMSE** ||w (H_val - M)|| / ||w H_val|| with w the inverse smoothed magnitude of H_val
-(floored: :func:`~fts_tool.ident.quality.score_nrmse`), so that candidates fitted with
-different weightings, orders and delays are compared on the same scale (the noise of the
-held-out lines adds the same amount to every candidate's figure), and every decade of the
-response counts: an unweighted NRMSE of a double integrator sees only its lowest lines.
+NRMSE** ||w (H_val - M)|| / ||w H_val|| with w = 1/sigma of the held-out lines (their noise
+as measured, or estimated from their fourth differences; at least 1 % of |H|; floored:
+:func:`~fts_tool.ident.quality.score_nrmse`), so that candidates fitted with different
+weightings, orders and delays are compared on the same scale (the noise of the held-out
+lines adds the same amount to every candidate's figure) and as maximum likelihood would:
+an unweighted NRMSE of a double integrator whose noise scales with it sees only its lowest
+lines, and one of noisy data is ruled by its noisiest.
 
 Order: 2, 4, 6 ... poles (one zero fewer), until the held-out error has not improved by 1 %
 for 4 steps, the real parameters reach half of the fitting lines' real equations
@@ -30,7 +32,8 @@ Support (:func:`supported_model`): a pole or zero whose -3 dB bandwidth 2 zeta f
 the line spacing describes a peak or notch narrower than anything the lines resolve, and a
 pole-zero doublet (a zero pair within three lines of a pole pair) next to nothing; each is
 removed (a zero with its pole pair, or widened to the line spacing) unless that raises the
-error by more than ``SUPPORT_TOLERANCE``: only a feature the data themselves show survives.
+error by more than ``SUPPORT_TOLERANCE`` (``UNRESOLVED_TOLERANCE`` for a doublet closer and
+narrower than one line): only a feature the data themselves show survives.
 The validated structure is judged on the held-out lines, the final fit on all lines.
 """
 
@@ -55,6 +58,7 @@ ORDER_TOLERANCE = 0.02
 SCORE_FLOOR = 1e-6  # a held-out NRMSE below this is rounding: the data are noise-free
 DELAY_MARGIN = 0.02
 SUPPORT_TOLERANCE = 0.005  # a removal raising the held-out error by less is no loss
+UNRESOLVED_TOLERANCE = 0.5  # a doublet no line resolves goes unless the error rises by more
 MAX_POLES = 60
 _DELAY_GRID_MAX = 41
 
@@ -73,22 +77,25 @@ class RationalOptions:
 
 @dataclass(frozen=True)
 class FitLines:
-    """Lines to fit or validate on: Hz, H, weights 1/sigma (ones when unknown)."""
+    """Lines to fit or validate on: Hz, H, the fit's weights, and the lines' noise sigma
+    when it is known (else the score estimates it)."""
 
     f: NDArray[np.float64]
     h: NDArray[np.complex128]
     w: NDArray[np.float64]
+    s: NDArray[np.float64] | None = None
 
     def take(self, sel: slice | NDArray[np.bool_]) -> FitLines:
         """A subset of the lines."""
-        return FitLines(self.f[sel], self.h[sel], self.w[sel])
+        return FitLines(self.f[sel], self.h[sel], self.w[sel],
+                        None if self.s is None else self.s[sel])
 
 
 def holdout_nrmse(fit: RationalFit, val: FitLines) -> float:
     """The score of ``fit`` (delay included) on the lines of ``val``:
-    :func:`~fts_tool.ident.quality.score_nrmse`, the NRMSE weighted by the inverse smoothed
-    magnitude of the held-out response (the plain NRMSE for a response of modest range)."""
-    return score_nrmse(val.h, fit.response(val.f))
+    :func:`~fts_tool.ident.quality.score_nrmse`, the NRMSE weighted by the held-out lines'
+    noise (the plain NRMSE for a response of constant noise and modest range)."""
+    return score_nrmse(val.h, fit.response(val.f), val.s)
 
 
 def n_parameters(n_poles: int, n_zeros: int, delay: bool) -> int:
@@ -435,7 +442,9 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
     """``fit`` reduced to the poles and zeros the data support (module docstring).
 
     - A pole-zero doublet closer than one line spacing with a bandwidth below it describes
-      a feature no line resolves: its pole pair is removed (the residues refitted).
+      a feature no line resolves: its pole pair is removed (the residues refitted) unless
+      the error would rise by more than ``UNRESOLVED_TOLERANCE`` (half) without it: then the
+      data lean on it (a narrow resonance with a zero beside it).
     - Every other complex pole or zero narrower than the line spacing, and every doublet
       within three lines, is tried without: the change is kept when the error on the judging
       lines (``val``, or ``d`` itself) rises by no more than ``SUPPORT_TOLERANCE``. A narrow
@@ -461,18 +470,24 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
     ref = val if val is not None else d
     base = holdout_nrmse(fit, ref)
     notes: list[str] = []
+    tried: list[complex] = []
     for _ in range(fit.poles.size):
-        bad = _unresolved_doublets(fit, df)
+        bad = [p for p in _unresolved_doublets(fit, df)
+               if not any(abs(p - t) < 1e-9 * abs(p) for t in tried)]
         if not bad:
             break
         p = bad[0]
+        tried.append(p)
         alt = _remove_poles(fit, d, _pair_mask(fit.poles, p))
         e = holdout_nrmse(alt, ref)
-        notes.append(f"pole-zero doublet at {abs(p) / (2 * np.pi):.5g} Hz (closer and "
-                     f"narrower than the line spacing {df:.3g} Hz: no line resolves it) "
-                     f"removed: error {100 * base:.3g} % -> {100 * e:.3g} %")
-        fit, base = alt, e
-    tried: list[complex] = []
+        what = (f"pole-zero doublet at {abs(p) / (2 * np.pi):.5g} Hz (closer and narrower "
+                f"than the line spacing {df:.3g} Hz: no line resolves it)")
+        if e <= (1 + UNRESOLVED_TOLERANCE) * max(base, SCORE_FLOOR):
+            notes.append(f"{what} removed: error {100 * base:.3g} % -> {100 * e:.3g} %")
+            fit, base = alt, e
+        else:  # the data lean on it: a narrow resonance with a zero beside it
+            notes.append(f"kept the {what}: the error would rise from {100 * base:.3g} % "
+                         f"to {100 * e:.3g} % without it")
 
     def untried(roots: list[complex]) -> list[complex]:
         return [r for r in roots if not any(abs(r - t) < 1e-9 * abs(r) for t in tried)]

@@ -9,8 +9,9 @@
   unit such as ``um/V`` on the magnitude (or the real and imaginary parts) gives H's units.
   A name without a unit is read by convention (frequency in Hz, ``w``/``omega`` in rad/s,
   ``mag_db``/``phase_deg`` as named) where its values allow only one reading (a negative
-  magnitude is in dB; a phase beyond 2 pi is in degrees); where they allow two, the error
-  names the column and asks for its unit.
+  magnitude is in dB, one without 'dB' in its name and no negative value linear; a phase
+  beyond 2 pi is in degrees); where they allow two, the error names the column and asks for
+  its unit.
 - **.npz / .mat**: a frequency array (``freq_hz``, ``f``, ``freq``, ``frequency``; ``w`` or
   ``omega`` in rad/s) and the response as one complex array (``H``, ``frf``, ``G``, ``h``),
   real and imaginary arrays (``re``/``im``) or ``mag_db``/``phase_deg`` (``mag``/``phase_rad``);
@@ -89,12 +90,20 @@ def _name_unit(name: str) -> tuple[str, str | None]:
 
 
 def is_frf_header(names: list[str]) -> bool:
-    """The columns name a frequency and a response (re/im or magnitude/phase)."""
+    """The columns are a measured FRF's: a frequency column and either a response (re/im
+    or magnitude/phase) or no input and output signal columns (then the FRF reader says
+    what is missing)."""
+    bases = [_name_unit(n)[0] for n in names]
+    has_freq = any(_FREQ.match(b) or _OMEGA.match(b) for b in bases)
+    if not has_freq:
+        return False
     try:
         frf_layout(names, "")
+        return True
     except InputError:
-        return False
-    return True
+        pass
+    signals = [b for b in bases if re.match(r"^(t|time|u|y)(\b|[ _\d])", b)]
+    return not signals
 
 
 @dataclass(frozen=True)
@@ -137,7 +146,8 @@ def _ratio(unit: str | None) -> tuple[str, str] | None:
     """(output, input) of a ratio unit such as ``um/V`` (None if it is not one we know)."""
     if not unit or "/" not in unit:
         return None
-    out, _, inp = unit.partition("/")
+    out, _, inp = unit.strip("()[] ").rpartition("/")  # m/s^2/N: the last slash
+    out = out.strip("()[] ")
     try:
         return parse_unit(out.strip(), like=SIGNAL_UNITS), parse_unit(inp.strip(),
                                                                        like=SIGNAL_UNITS)
@@ -226,9 +236,10 @@ def _magnitude(a: NDArray[np.float64], unit: str | None, name: str, where: str,
     if np.any(a < 0):
         notes.append(f"column {name!r} (no unit) read in dB: it holds negative values")
         return 10 ** (a / 20)
-    raise InputError(f"column {name!r}: expected its unit in the name, '(dB)' or a linear one "
-                     f"such as '(um/V)': its values ({a.min():.3g} to {a.max():.3g}) could be "
-                     "either", where=where)
+    # instruments and scripts label dB; an unlabelled magnitude of positive values is linear
+    notes.append(f"column {name!r} (no unit) read as a linear magnitude: no 'dB' in its name "
+                 "and no negative value")
+    return a
 
 
 def _phase(a: NDArray[np.float64], unit: str | None, name: str, where: str,
@@ -273,7 +284,10 @@ def frf_from_columns(layout: FrfLayout, cols: dict[int, NDArray[np.float64]], wh
     names = layout.names
     f = cols[layout.freq] * layout.freq_scale
     if layout.freq_scale != 1.0:
-        notes.append(f"frequencies of column {names[layout.freq]!r} converted to Hz")
+        unit = "rad/s" if abs(layout.freq_scale - 1 / (2 * math.pi)) < 1e-12 else \
+            f"x{layout.freq_scale:g} Hz"
+        notes.append(f"frequencies of column {names[layout.freq]!r} converted from {unit} to "
+                     "Hz")
     a, b = cols[layout.a], cols[layout.b]
     if layout.kind == "reim":
         h = a + 1j * b
@@ -289,8 +303,8 @@ def frf_from_columns(layout: FrfLayout, cols: dict[int, NDArray[np.float64]], wh
     return f, np.asarray(h * k, complex), coh, sig, inp, out, notes
 
 
-_F_ARRAYS = ("freq_hz", "f", "freq", "frequency", "frequencies")
-_W_ARRAYS = ("w", "omega", "freq_rad_s")
+_F_ARRAYS = ("freq_hz", "f_hz", "f", "freq", "frequency", "frequencies", "Freq", "F")
+_W_ARRAYS = ("w", "omega", "freq_rad_s", "w_rad_s")
 _H_ARRAYS = ("H", "h", "frf", "FRF", "G", "g", "response")
 
 

@@ -363,7 +363,9 @@ def read_series(path: str | os.PathLike[str] | list[str | os.PathLike[str]], *,
     names = src.names
     if src.arrays is not None:
         ins, outs = input_col or ["u"], output_col or ["y"]
-        shapes = [np.ndim(src.arrays[n]) for n in (ins[0], outs[0]) if n in src.arrays]
+        # MATLAB saves vectors as (N, 1) or (1, N): one signal each
+        shapes = [np.ndim(np.squeeze(src.arrays[n])) for n in (ins[0], outs[0])
+                  if n in src.arrays]
         if len(ins) == 1 and len(outs) == 1 and (not shapes or max(shapes) == 1):
             return read_timeseries(path, time_col=time_col, input_col=ins[0],
                                    output_col=outs[0], force_col=force_col, fs=fs,
