@@ -242,9 +242,9 @@ def _summary(plant: Any, output: Path) -> None:
     if fit.validation_nrmse is not None:
         floor = (f"; the data's own noise accounts for {100 * fit.validation_noise_nrmse:.3g} %"
                  if fit.validation_noise_nrmse is not None else "")
-        out.print(f"held-out NRMSE: {100 * fit.validation_nrmse:.3f} % on {fit.validation} "
-                  f"(limit {100 * (fit.max_validation_error or 0):.3g} %{floor})",
-                  markup=False)
+        out.print(f"held-out NRMSE (the larger of the plain and the noise-weighted figure): "
+                  f"{100 * fit.validation_nrmse:.3f} % on {fit.validation} (limit "
+                  f"{100 * (fit.max_validation_error or 0):.3g} %{floor})", markup=False)
     if fit.order_scan:
         _scan_table(fit)
     out.print(f"method: {fit.method}", markup=False)
@@ -285,7 +285,7 @@ def _channels_table(plant: Any) -> None:
 def _scan_table(fit: Any) -> None:
     from rich.table import Table
 
-    t = Table(title="order scan (NRMSE unweighted: on the fitting lines / held out)",
+    t = Table(title="order scan (fit NRMSE: plain, on the fitting lines; held-out: the score)",
               header_style="bold")
     for col in ("poles", "zeros", "delay", "fit NRMSE", "held-out NRMSE"):
         t.add_column(col, justify="right")

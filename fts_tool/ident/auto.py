@@ -170,7 +170,7 @@ def rational_candidate(d: FitLines, weighting: Any, val: FitLines | None,
 
 def choose(cands: list[Candidate]) -> Candidate:
     """The fewest parameters within ``ORDER_TOLERANCE`` of the best held-out error; ties go
-    to the unweighted fit, then the lower error.
+    to the noise-weighted fit, then the lower error.
 
     Raises
     ------

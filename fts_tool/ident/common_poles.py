@@ -5,7 +5,8 @@ MIMO identification toolboxes fit a multi-channel FRF), with the rules of
 :mod:`~fts_tool.ident.select`:
 
 - held-out validation on the odd lines (the structure fitted on the even ones) or on a
-  validation record; the figure is the RMS over channels of each channel's unweighted NRMSE,
+  validation record; the figure is the RMS over channels of each channel's score (the
+  larger of its plain and noise-weighted NRMSE: :func:`~fts_tool.ident.quality.score_nrmse`),
   so every channel counts alike whatever its units;
 - order scan 2, 4, 6 ... poles (warm-started), stopped after 4 steps without a 1 % gain,
   the fewest poles within ``ORDER_TOLERANCE`` of the best;

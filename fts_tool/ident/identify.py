@@ -434,7 +434,8 @@ def _model_of(c: Candidate, ln: _Lines) -> tuple[PlantModel, dict[str, float], l
 def _why(chosen: Candidate, cands: list[Candidate]) -> str:
     others = "; ".join(f"{c.label}, {c.weighting} weighting: {100 * c.holdout:.3g} %"
                        for c in cands if c is not chosen)
-    return (f"model chosen by held-out NRMSE (unweighted): {chosen.label}, {chosen.weighting} "
+    return (f"model chosen by held-out NRMSE (the larger of the plain and the noise-weighted "
+            f"figure): {chosen.label}, {chosen.weighting} "
             f"weighting: {100 * chosen.holdout:.3g} %, {chosen.params} parameters"
             + (f" (also tried: {others})" if others else ""))
 

@@ -165,8 +165,8 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                            progress=progress)
     hold = 0.5 / data.fs if isinstance(data, MultiSeries) else 0.0
     units = SignalUnits(input=data.input_unit, output=data.output_unit)
-    val_what = ("the validation data (unweighted)" if validation is not None else
-                "the odd lines, the same structure fitted on the even ones (unweighted)")
+    val_what = ("the validation data" if validation is not None else
+                "the odd lines, the same structure fitted on the even ones")
     channels = [_channel(m, j, o, i, fit, (outs, ins), units, hold, val_what)
                 for j, (o, i) in enumerate(pairs)]
     nrmse = float(np.sqrt(np.mean([c.fit.nrmse ** 2 for c in channels if c.fit is not None])))

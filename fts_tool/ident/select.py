@@ -262,38 +262,62 @@ def delay_bound(d: FitLines) -> float:
     return max(2.0 / float(d.f[-1]), slope)
 
 
-def _delay_search(d: FitLines, base: _Trial, t_max: float) -> float:
-    """The delay of ``base``'s order: the minimum of the weighted fit error (grid of at most
-    a quarter cycle at fmax, then bounded refinement); or, where that error is flat within
-    ``ORDER_TOLERANCE`` (the band cannot tell a delay from the right-half-plane zero pairs
-    and extra poles that mimic its phase), the smallest delay of that flat region at which
-    the fit has the fewest right-half-plane zeros."""
+def minimum_phase(fit: RationalFit, d: FitLines) -> RationalFit:
+    """``fit`` with its right-half-plane zeros reflected into the left half-plane (the same
+    magnitude, less phase lag) and its gain refitted on ``d``: the model a delay, not zero
+    pairs, would have to account for the phase."""
+    if not np.any(fit.zeros.real > 0):
+        return fit
+    zeros = np.where(fit.zeros.real > 0, -fit.zeros.real + 1j * fit.zeros.imag, fit.zeros)
+    s = 2j * np.pi * d.f
+    shape = eval_zpk(zeros, fit.poles, 1.0, s) * np.exp(-s * fit.delay_s)
+    w2 = d.w**2
+    k = float(np.real(np.sum(w2 * d.h * np.conj(shape)) / np.sum(w2 * np.abs(shape) ** 2)))
+    num = k * np.real(np.poly(zeros))
+    new = RationalFit(num, fit.den, fit.delay_s, fit.poles, zeros, fit.quality, fit.method,
+                      gain=k)
+    return _with_delay(new, d, fit.delay_s)
+
+
+def _delay_search(d: FitLines, base: _Trial, t_max: float) -> tuple[float, bool]:
+    """The delay of ``base``'s order, and whether its model is taken minimum phase.
+
+    The band cannot tell a delay from right-half-plane zero pairs (and extra poles) that
+    mimic its phase: at any delay the free fit's error is the same. The minimum-phase fit
+    (its right-half-plane zeros reflected) fits only at the delay the data hold. So: over a
+    grid of at most a quarter cycle at fmax (then a bounded refinement), the delay that
+    minimises the minimum-phase fit's error, when that error comes within
+    ``ORDER_TOLERANCE`` of the free fits' best; else the free fit's best delay."""
     from scipy.optimize import minimize_scalar
 
-    cache: dict[float, tuple[float, int]] = {}
+    cache: dict[float, tuple[float, float]] = {}
 
-    def fit_at(t: float) -> tuple[float, int]:
+    def fit_at(t: float) -> tuple[float, float]:
         if t not in cache:
             fit = _fit_order(d, base.n_poles, base.n_zeros, t, base.fit.poles, quick=True)
+            mp = minimum_phase(fit, d)
             cache[t] = (weighted_nrmse(d.h, fit.response(d.f), d.w),
-                        int(np.count_nonzero(fit.zeros.real > 0)))
+                        weighted_nrmse(d.h, mp.response(d.f), d.w))
         return cache[t]
 
     n_grid = int(np.clip(np.ceil(4 * t_max * d.f[-1]) + 1, 11, _DELAY_GRID_MAX))
     grid = np.linspace(0.0, t_max, n_grid)
-    found = [fit_at(float(t)) for t in grid]
-    costs = np.array([c for c, _ in found])
-    rhp = np.array([r for _, r in found])
-    i = int(np.argmin(costs))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(lambda t: fit_at(float(t))[0], bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-3 / d.f[-1], "maxiter": 12})
-    t_best = float(res.x) if res.fun < costs[i] else float(grid[i])
-    flat = costs <= (1 + ORDER_TOLERANCE) * float(costs.min())
-    fewest = int(rhp[flat].min())
-    if fewest < fit_at(t_best)[1]:
-        return float(grid[np.flatnonzero(flat & (rhp == fewest))[0]])
-    return t_best
+    found = np.array([fit_at(float(t)) for t in grid])
+
+    def refined(col: int) -> tuple[float, float]:
+        i = int(np.argmin(found[:, col]))
+        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+        res = minimize_scalar(lambda t: fit_at(float(t))[col], bounds=(lo, hi),
+                              method="bounded", options={"xatol": 1e-3 / d.f[-1],
+                                                         "maxiter": 12})
+        return (float(res.x), float(res.fun)) if res.fun < found[i, col] else \
+            (float(grid[i]), float(found[i, col]))
+
+    t_free, c_free = refined(0)
+    t_mp, c_mp = refined(1)
+    if c_mp <= (1 + ORDER_TOLERANCE) * c_free:
+        return t_mp, True
+    return t_free, False
 
 
 def _orders(opts: RationalOptions) -> tuple[int, int]:
@@ -320,7 +344,7 @@ def _with_delay_candidates(fit_set: FitLines, val: FitLines, chosen: _Trial,
     """The delay against the delay-free fits (and their right-half-plane zeros)."""
     if progress is not None:
         progress("delay search", 0, 1)
-    t = _delay_search(fit_set, chosen, t_max)
+    t, mp = _delay_search(fit_set, chosen, t_max)
     if progress is not None:
         progress("delay search", 1, 1)
     if t <= 0:
@@ -332,6 +356,17 @@ def _with_delay_candidates(fit_set: FitLines, val: FitLines, chosen: _Trial,
         lower = range(chosen.n_poles - 2, 1, -2)
         extra, _ = _scan(fit_set, val, MAX_POLES, progress, delay=t, orders=lower)
         delayed += extra
+    if mp:  # the delay the minimum-phase fit needs: its zeros in the left half-plane
+        delayed = [_minimum_phase_trial(x, fit_set, val) for x in delayed]
+    top = min(delayed, key=lambda x: x.holdout)
+    if order_auto and top.n_poles <= 12:
+        # zeros far out of the band trade phase with the delay: fewer of them (each with its
+        # own delay), if they validate as well, are the simpler model
+        for n_z in range(top.n_zeros - 2, max(top.n_poles - 6, -1), -2):
+            base = _trial(fit_set, val, top.n_poles, n_z)
+            t_z, mp_z = _delay_search(fit_set, base, t_max)
+            x = _trial(fit_set, val, top.n_poles, n_z, t_z, base.fit.poles)
+            delayed.append(_minimum_phase_trial(x, fit_set, val) if mp_z else x)
     if order_auto:
         pick = _choose(trials + delayed)
     else:
@@ -346,6 +381,15 @@ def _with_delay_candidates(fit_set: FitLines, val: FitLines, chosen: _Trial,
             + (f"delay kept ({pick.n_poles} poles)" if pick.delay > 0
                else "delay not kept (no better on held-out data)"))
     return pick, delayed, note
+
+
+def _minimum_phase_trial(t: _Trial, fit_set: FitLines, val: FitLines) -> _Trial:
+    """``t`` with its right-half-plane zeros reflected, when that validates as well."""
+    fit = minimum_phase(t.fit, fit_set)
+    held = holdout_nrmse(fit, val)
+    if fit is t.fit or held > (1 + ORDER_TOLERANCE) * t.holdout:
+        return t
+    return _Trial(fit, t.n_poles, t.n_zeros, t.delay, held)
 
 
 def _remove_poles(fit: RationalFit, d: FitLines, drop: NDArray[np.bool_]) -> RationalFit:
@@ -574,7 +618,15 @@ def fit_rational_model(train: FitLines, opts: RationalOptions,
         held_out = holdout_nrmse(pruned, val)
     else:
         delay, poles0, held_out = 0.0, None, None
+    if n_p < 1:  # the support rules left nothing (data without a response): keep the order
+        n_p, n_z, poles0 = chosen.n_poles, chosen.n_zeros, chosen.fit.poles  # type: ignore
     fit = _fit_order(train, n_p, n_z, delay, poles0)
+    if chosen is not None and chosen.rhp_zeros == 0 and np.any(fit.zeros.real > 0):
+        # the validated structure is minimum phase: so is the fit of every line, when it
+        # fits as well
+        mp = minimum_phase(fit, train)
+        if holdout_nrmse(mp, train) <= (1 + ORDER_TOLERANCE) * holdout_nrmse(fit, train):
+            fit = mp
     fit, final_notes = supported_model(fit, train, df)
     notes += final_notes
     fit.order_scan = [{"poles": t.n_poles, "zeros": t.n_zeros,
