@@ -53,6 +53,11 @@ def model_tf(model: PlantModel) -> Tf:
 
 def plant_model(plant: Plant) -> Tf:
     """P(s) of a plant artefact (delay included); an error if it has no parametric model."""
+    if plant.model is None and plant.channels:
+        names = ", ".join(f"{c.output},{c.input}" for c in plant.channels[:9])
+        raise InputError(f"the plant has {len(plant.channels)} channels ({names}"
+                         + (" ..." if len(plant.channels) > 9 else "") + "): a design takes one",
+                         where="${plant}", hint="name it with ${channel}")
     if plant.model is None:
         found = "'frf'" if plant.frf is not None else "'physical'"
         raise InputError(f"expected a parametric 'model' in the plant, found only {found}",

@@ -77,7 +77,7 @@ def test_identify_reports_its_stages():
     rec = Recorder()
     identify(TimeSeries(fs, u, y), IdentifyOptions(fmin=10, fmax=5000, progress=rec))
     rec.assert_complete("FRF estimate", "model fit", "order scan (noise weighting)",
-                        "order scan (none weighting)", "nonlinearity check")
+                        "nonlinearity check")
 
 
 class _Tty(io.StringIO):

@@ -407,6 +407,58 @@ class Plant(Artefact):
                 data = {**data, "units": {"input": "m", "output": "m", **(units or {})}}
         return data
 
+    def channel(self, spec: str) -> Plant:
+        """The single-channel plant of one channel of a multi-channel plant.
+
+        Parameters
+        ----------
+        spec : str
+            ``OUT,IN``: the output and input names (``y2,u1``) or 1-based numbers
+            (``2,1``).
+
+        Returns
+        -------
+        Plant
+            The channel's model, FRF and identification record, its ``fit.notes`` saying
+            which channel of how many it is.
+
+        Raises
+        ------
+        InputError
+            The plant has no channels, or none by that name.
+        """
+        from ..errors import InputError
+
+        if not self.channels:
+            raise InputError("the plant has one channel: there is none to choose",
+                             where="${channel}")
+        outs = tuple(dict.fromkeys(c.output for c in self.channels))
+        ins = tuple(dict.fromkeys(c.input for c in self.channels))
+        parts = [x.strip() for x in spec.split(",")]
+        if len(parts) != 2:
+            raise InputError(f"expected a channel as OUTPUT,INPUT (e.g. 'y1,u2' or '1,2'), "
+                             f"found {spec!r}", where="${channel}")
+
+        def pick(p: str, names: tuple[str, ...], what: str) -> str:
+            if p in names:
+                return p
+            if p.isdigit() and 1 <= int(p) <= len(names):
+                return names[int(p) - 1]
+            raise InputError(f"no {what} {p!r}; the plant's {what}s are {', '.join(names)} "
+                             f"(or 1 to {len(names)})", where="${channel}")
+
+        o, i = pick(parts[0], outs, "output"), pick(parts[1], ins, "input")
+        ch = next((c for c in self.channels if c.output == o and c.input == i), None)
+        if ch is None:
+            raise InputError(f"the plant has no channel {o} <- {i}", where="${channel}")
+        fit = ch.fit
+        if fit is not None:
+            fit = fit.model_copy(update={"notes": [
+                *fit.notes, f"channel {o} <- {i} of a {len(outs)}x{len(ins)} plant "
+                "identified with common poles"]})
+        return Plant(units=ch.units, model=ch.model, frf=ch.frf, fit=fit,
+                     provenance=self.provenance)
+
     @model_validator(mode="after")
     def _something(self) -> Plant:
         if self.channels:

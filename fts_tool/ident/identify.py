@@ -62,7 +62,7 @@ from .quality import (
 )
 from .rational import RationalFit
 from .screen import isolated_outliers
-from .select import MAX_POLES, FitLines, RationalOptions
+from .select import MAX_POLES, ORDER_TOLERANCE, FitLines, RationalOptions, probe_holdout
 from .uncertainty import rational_uncertainty
 
 __all__ = ["IdentifyOptions", "IdentifyResult", "identify", "MODELS", "GAIN_PLAUSIBLE",
@@ -399,6 +399,17 @@ def _candidates(ln: _Lines, val: _Lines | None, opts: IdentifyOptions,
                 def prog(stage: str, done: int, total: int, _n: str = name,
                          _p: Progress = opts.progress) -> None:  # type: ignore[assignment]
                     _p(f"{stage} ({_n} weighting)", done, total)
+            best = min((c for c in out if isinstance(c.fit, RationalFit)),
+                       key=lambda c: c.holdout, default=None)
+            if best is not None and ropts.order_auto:
+                # another weighting first at the structure already chosen: it gets a scan
+                # of its own only when it does better there
+                held = probe_holdout(d, best.fit, vd)  # type: ignore[arg-type]
+                if not held < (1 - ORDER_TOLERANCE) * best.holdout:
+                    notes.append(f"{name} weighting at the chosen structure: held-out "
+                                 f"{100 * held:.3g} % against {100 * best.holdout:.3g} % "
+                                 "(no better: not scanned)")
+                    continue
             out.append(rational_candidate(d, name, vd, replace(ropts, progress=prog)))
         if opts.model in ("auto", "fts3"):
             beat = min((c.holdout for c in out), default=None) if not explicit_fts3 else None

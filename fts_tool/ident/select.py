@@ -50,7 +50,7 @@ from .quality import fit_quality, score_nrmse, weighted_nrmse
 from .rational import RationalFit, eval_zpk, fit_rational
 from .vectfit import fit_from_poles, vector_fit
 
-__all__ = ["RationalOptions", "FitLines", "fit_rational_model", "ORDER_TOLERANCE",
+__all__ = ["RationalOptions", "FitLines", "fit_rational_model", "probe_holdout", "ORDER_TOLERANCE",
            "DELAY_MARGIN", "MAX_POLES", "SCORE_FLOOR", "SUPPORT_TOLERANCE", "holdout_nrmse",
            "delay_bound", "supported_model", "n_parameters", "line_spacing"]
 
@@ -60,7 +60,7 @@ DELAY_MARGIN = 0.02
 SUPPORT_TOLERANCE = 0.005  # a removal raising the held-out error by less is no loss
 UNRESOLVED_TOLERANCE = 0.5  # a doublet no line resolves goes unless the error rises by more
 MAX_POLES = 60
-_DELAY_GRID_MAX = 41
+_DELAY_GRID_MAX = 21
 
 
 @dataclass(frozen=True)
@@ -308,8 +308,8 @@ def _delay_search(d: FitLines, base: _Trial, t_max: float) -> tuple[float, bool]
         i = int(np.argmin(found[:, col]))
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         res = minimize_scalar(lambda t: fit_at(float(t))[col], bounds=(lo, hi),
-                              method="bounded", options={"xatol": 1e-3 / d.f[-1],
-                                                         "maxiter": 12})
+                              method="bounded", options={"xatol": 1e-2 / d.f[-1],
+                                                         "maxiter": 6})
         return (float(res.x), float(res.fun)) if res.fun < found[i, col] else \
             (float(grid[i]), float(found[i, col]))
 
@@ -352,10 +352,18 @@ def _with_delay_candidates(fit_set: FitLines, val: FitLines, chosen: _Trial,
                             "fit")
     delayed = [_trial(fit_set, val, chosen.n_poles, chosen.n_zeros, t, chosen.fit.poles)]
     if order_auto:
-        # with the delay, fewer poles may do what the right-half-plane zeros did
-        lower = range(chosen.n_poles - 2, 1, -2)
-        extra, _ = _scan(fit_set, val, MAX_POLES, progress, delay=t, orders=lower)
-        delayed += extra
+        # with the delay, fewer poles may do what the right-half-plane zeros did; down to
+        # the first order that validates worse than the parsimony rule could take
+        best = min(chosen.holdout, delayed[0].holdout)
+        for n_p in range(chosen.n_poles - 2, 1, -2):
+            x = _trial(fit_set, val, n_p, n_p - 1, t, vf=True,
+                       iterations=SCAN_ITERATIONS + 6)
+            if not np.isfinite(x.holdout):
+                break
+            delayed.append(x)
+            best = min(best, x.holdout)
+            if x.holdout > (1 + ORDER_TOLERANCE) * best:
+                break
     if mp:  # the delay the minimum-phase fit needs: its zeros in the left half-plane
         delayed = [_minimum_phase_trial(x, fit_set, val) for x in delayed]
     top = min(delayed, key=lambda x: x.holdout)
@@ -556,6 +564,16 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
             notes.append(f"kept the {what}: the data show it (error {100 * base:.3g} % -> "
                          f"{100 * e:.3g} % without it)")
     return fit, notes
+
+
+def probe_holdout(train: FitLines, fit: RationalFit, validation: FitLines | None = None
+                  ) -> float:
+    """The held-out score of ``fit``'s structure (order, zeros, delay; warm-started from its
+    poles) refitted on the fitting lines of ``train`` with ``train``'s weights: how another
+    weighting does at a structure already chosen, without a scan of its own."""
+    fit_set, val, _ = _split(train, validation)
+    trial = _fit_order(fit_set, fit.poles.size, fit.zeros.size, fit.delay_s, fit.poles)
+    return holdout_nrmse(trial, val)
 
 
 def fit_rational_model(train: FitLines, opts: RationalOptions,
