@@ -530,6 +530,8 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
             break
         p = bad[0]
         tried.append(p)
+        if fit.poles.size <= 2:  # a model keeps at least one pole pair
+            break
         alt = _remove_poles(fit, d, _pair_mask(fit.poles, p))
         e = holdout_nrmse(alt, ref)
         what = (f"pole-zero doublet at {abs(p) / (2 * np.pi):.5g} Hz (closer and narrower "
@@ -553,6 +555,8 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
         tried.append(r)
         kind = "pole" if _is_pole(fit, r) else "zero"
         alt, how = _without_root(fit, d, r, df)
+        if alt.poles.size == 0:  # a model keeps at least one pole pair
+            continue
         e = holdout_nrmse(alt, ref)
         what = (f"{kind} pair at {abs(r) / (2 * np.pi):.5g} Hz (bandwidth "
                 f"{_bandwidth_hz(r):.2g} Hz" + (f", below the line spacing {df:.3g} Hz)"
@@ -572,6 +576,8 @@ def probe_holdout(train: FitLines, fit: RationalFit, validation: FitLines | None
     poles) refitted on the fitting lines of ``train`` with ``train``'s weights: how another
     weighting does at a structure already chosen, without a scan of its own."""
     fit_set, val, _ = _split(train, validation)
+    if fit.poles.size == 0 or fit_set.f.size < fit.poles.size + fit.zeros.size + 2:
+        return float("inf")
     trial = _fit_order(fit_set, fit.poles.size, fit.zeros.size, fit.delay_s, fit.poles)
     return holdout_nrmse(trial, val)
 
