@@ -20,7 +20,13 @@ best fixed order's, their ratio (acceptance: <= 1.2), the default's structure, p
 delay, and the poles and zeros whose -3 dB bandwidth is below the line spacing that the raw
 data do not show as a peak or a dip (acceptance: none), and the wall time of the default.
 
-Run: python benchmarks/identify_defaults.py [--sets fsm,daisy,motor] [--levels 100mV,...]
+- DaISy CD-player arm (2 inputs excited together, 2 outputs): fitted on the first half of
+  the record, every channel scored on the second half's H1 matrix (scipy's Welch).
+- The mirror as a time series (every channel in one run, common poles), each channel
+  scored on the test record's FRF.
+
+Run: python benchmarks/identify_defaults.py [--sets daisy,cd,motor,fsm,fsmseries]
+     [--levels 100mV,...]
 """
 
 from __future__ import annotations
@@ -241,9 +247,112 @@ def motor() -> list[dict]:
     return rows
 
 
+def _matrix_scores(plant, f_val: np.ndarray, G_val: np.ndarray, outs, ins) -> list[float]:
+    """Plain NRMSE of each channel of a multi-channel plant against a held-out FRF matrix."""
+    from fts_tool.systems import model_tf
+
+    out = []
+    for c in plant.channels:
+        o, i = outs.index(c.output), ins.index(c.input)
+        h = G_val[:, o, i]
+        ok = np.isfinite(h)
+        out.append(nrmse(h[ok], model_tf(c.model).response_hz(f_val[ok])))
+    return out
+
+
+def fsm_series(levels: list[str]) -> list[dict]:
+    """The mirror as a time series (every channel in one run, common poles): each channel
+    scored on the test record's FRF, beside the same code's best fixed order."""
+    from fts_tool.ident.identify import IdentifyOptions, identify
+    from fts_tool.io import read_series
+
+    rows = []
+    d = DATA / "fsm" / "data"
+    for level in levels:
+        data = read_series([d / f"u_{level}_train.npy", d / f"y_{level}_train.npy"],
+                           fs=6400.0)
+        tests = [fsm_frf(level, "test", o, i, 40.0) for o in range(3) for i in range(3)]
+        f_val = tests[0][0]
+        G = np.full((f_val.size, 3, 3), np.nan, complex)
+        for k, (ft, ht) in enumerate(tests):
+            G[np.isin(f_val, ft), k // 3, k % 3] = ht[np.isin(ft, f_val)]
+        outs, ins = ("y1", "y2", "y3"), ("u1", "u2", "u3")
+        t0 = time.perf_counter()
+        auto = identify(data)
+        wall = time.perf_counter() - t0
+        e_auto = _matrix_scores(auto.artefact, f_val, G, outs, ins)
+        fixed = {}
+        for n in (24, 32, 40):
+            r = identify(data, IdentifyOptions(model="rational", n_poles=n))
+            fixed[n] = _matrix_scores(r.artefact, f_val, G, outs, ins)
+        best = min(fixed, key=lambda n: float(np.sqrt(np.mean(np.square(fixed[n])))))
+        rms = float(np.sqrt(np.mean(np.square(e_auto))))
+        rms_best = float(np.sqrt(np.mean(np.square(fixed[best]))))
+        n_p = len(auto.artefact.channels[0].model.zpk.poles_re)
+        print(f"fsm {level} time series, 9 channels: default RMS {100 * rms:5.2f} % (worst "
+              f"{100 * max(e_auto):5.2f} %), best fixed {100 * rms_best:5.2f} % ({best}) ratio "
+              f"{rms / rms_best:.2f}; {n_p} common poles; flags "
+              f"{len(auto.artefact.fit.flags)}; {wall:5.1f} s", flush=True)
+        rows.append({"case": f"fsm {level} series", "default": rms, "best_fixed": rms_best,
+                     "ratio": rms / rms_best, "ratio_rel": rms / rms_best, "narrow": 0,
+                     "flags": len(auto.artefact.fit.flags), "wall_s": wall})
+    return rows
+
+
+def cd_player() -> list[dict]:
+    """DaISy CD-player arm: 2 inputs (noise, excited together), 2 outputs, 2048 samples.
+    Fitted on the first half, scored on the second half's H1 matrix (numpy's Welch here)."""
+    from scipy.signal import csd
+
+    from fts_tool.ident.identify import IdentifyOptions, identify
+    from fts_tool.io import MultiSeries
+
+    raw = np.loadtxt(DATA / "daisy" / "CD_player_arm.csv", delimiter=",", skiprows=1)
+    half = raw.shape[0] // 2
+    train, test = raw[:half], raw[half:]
+    data = MultiSeries(1.0, train[None, :, :2], train[None, :, 2:], ("u1", "u2"), ("y1", "y2"),
+                       "V", "m", None)
+    f, _ = csd(test[:, 0], test[:, 0], fs=1.0, nperseg=128)
+    suu = np.array([[csd(test[:, j], test[:, i], fs=1.0, nperseg=128)[1] for j in range(2)]
+                    for i in range(2)])  # suu[i, j] = E[U_i conj(U_j)]
+    syu = np.array([[csd(test[:, 2 + o], test[:, i], fs=1.0, nperseg=128)[1]
+                     for i in range(2)] for o in range(2)])
+    # scipy's csd(x, y) = E[conj(X) Y]: suu[i, j] = csd(u_j, u_i) = E[U_i conj(U_j)] as it
+    # is, and syu[o, i] = csd(y_o, u_i) = E[conj(Y_o) U_i], conjugated to E[Y_o conj(U_i)]
+    suu = np.transpose(suu, (2, 0, 1))
+    syu = np.transpose(syu, (2, 0, 1)).conj()
+    G = np.einsum("koi,kij->koj", syu, np.linalg.inv(suu))
+    power = np.real(suu[:, 0, 0] + suu[:, 1, 1])
+    keep = (f > 0) & (power >= 1e-4 * power.max())  # the inputs are low-pass noise
+    f, G = f[keep], G[keep]
+    t0 = time.perf_counter()
+    auto = identify(data)
+    wall = time.perf_counter() - t0
+    outs, ins = ("y1", "y2"), ("u1", "u2")
+    e_auto = _matrix_scores(auto.artefact, f, G, outs, ins)
+    fixed = {}
+    for n in range(2, 21, 2):
+        try:
+            r = identify(data, IdentifyOptions(model="rational", n_poles=n))
+        except Exception as err:  # noqa: BLE001
+            print(f"  cd player: {n} poles failed: {err}", file=sys.stderr)
+            continue
+        fixed[n] = float(np.sqrt(np.mean(np.square(_matrix_scores(r.artefact, f, G, outs,
+                                                                  ins)))))
+    best = min(fixed, key=fixed.get)
+    rms = float(np.sqrt(np.mean(np.square(e_auto))))
+    n_p = len(auto.artefact.channels[0].model.zpk.poles_re)
+    print(f"daisy CD player 2x2: default RMS {100 * rms:5.2f} %, best fixed "
+          f"{100 * fixed[best]:5.2f} % ({best}) ratio {rms / fixed[best]:.2f}; {n_p} common "
+          f"poles; flags {len(auto.artefact.fit.flags)}; {wall:5.1f} s", flush=True)
+    return [{"case": "daisy CD player", "default": rms, "best_fixed": fixed[best],
+             "ratio": rms / fixed[best], "ratio_rel": rms / fixed[best], "narrow": 0,
+             "flags": len(auto.artefact.fit.flags), "wall_s": wall}]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sets", default="fsm,daisy,motor")
+    ap.add_argument("--sets", default="daisy,cd,motor,fsm,fsmseries")
     ap.add_argument("--levels", default="100mV,200mV,300mV")
     args = ap.parse_args()
     rows = []
@@ -252,8 +361,12 @@ def main() -> None:
         rows += daisy()
     if "motor" in sets:
         rows += motor()
+    if "cd" in sets:
+        rows += cd_player()
     if "fsm" in sets:
         rows += fsm(args.levels.split(","))
+    if "fsmseries" in sets:
+        rows += fsm_series(args.levels.split(","))
     worst = max(r["ratio"] for r in rows)
     worst_rel = max(r["ratio_rel"] for r in rows)
     print(f"worst ratio {worst:.2f} plain, {worst_rel:.2f} relative (limit 1.2); narrow roots "

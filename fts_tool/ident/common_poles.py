@@ -318,7 +318,10 @@ def fit_common_poles(f: NDArray[np.float64], H: NDArray[np.complex128],
     if fit_set.f.size < 16:
         raise InputError(f"{fit_set.f.size} fitting lines are too few for a model",
                          where="${data}")
-    limit = min(max_poles, max(2, 2 * (fit_set.f.size // 4)))
+    # shared poles and each channel's zeros and gain, n_p (1 + c) parameters, against half of
+    # the 2 c real equations per line
+    c = H.shape[1]
+    limit = min(max_poles, max(2, 2 * int(fit_set.f.size * c / (1 + c) // 2)))
     if n_poles is None:
         trials = _scan(fit_set, val, limit, 0.0, progress)
         chosen = _choose(trials)
