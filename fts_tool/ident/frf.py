@@ -255,19 +255,33 @@ def _welch(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
 
 def is_sweep(u: NDArray[np.float64], parts: int = 16) -> bool:
     """A single sweep: the spectral centroid of ``parts`` consecutive pieces of the record
-    moves monotonically, over at least a factor 1.5 (a chirp; not noise or a multisine)."""
+    moves monotonically (rank correlation with time 0.95 or more), over at least a factor 1.5 (a chirp, linear or logarithmic, or a
+    stepped sine; not noise or a multisine). Pieces without the sweep (the silence a DAQ
+    records before and after it: power below 1e-4 of the strongest piece's) are left out;
+    at least 4 must carry it."""
     m = u.size // parts
     if m < 16:
         return False
     x = u[:m * parts].reshape(parts, m)
     P = np.abs(np.fft.rfft(x - x.mean(axis=1, keepdims=True), axis=1)) ** 2
+    power = P.sum(axis=1)
+    live = power > 1e-4 * power.max() if power.max() > 0 else np.zeros(parts, bool)
+    if np.count_nonzero(live) < 4:
+        return False
+    # the live pieces must be one run: a sweep, not bursts
+    idx = np.flatnonzero(live)
+    if idx[-1] - idx[0] + 1 != idx.size:
+        return False
     k = np.arange(P.shape[1])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = (P @ k) / P.sum(axis=1)
+    c = (P[live] @ k) / power[live]
     if not np.all(np.isfinite(c)) or np.min(c) <= 0:
         return False
-    d = np.diff(c)
-    return bool((np.all(d > 0) or np.all(d < 0)) and np.max(c) / np.min(c) > 1.5)
+    # monotonic but for the leakage of the first few cycles: the rank correlation of the
+    # centroids with time (Spearman's), which noise and multisines leave near 0
+    ranks = np.argsort(np.argsort(c)).astype(float)
+    t = np.arange(c.size, dtype=float)
+    rho = float(np.corrcoef(ranks, t)[0, 1]) if c.size > 2 else 1.0
+    return bool(abs(rho) >= 0.95 and np.max(c) / np.min(c) > 1.5)
 
 
 def _running(x: NDArray[np.float64], half: int, how: str) -> NDArray[np.float64]:

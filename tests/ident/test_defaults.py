@@ -233,3 +233,59 @@ def test_no_nonlinearity_warning_from_identify_on_linear_records():
     for u, y, fs, _, _, _ in _records(20):
         r = identify(TimeSeries(fs, u, y), IdentifyOptions(fmax=6000))
         assert not any("nonlinearly" in w for w in r.artefact.fit.warnings)
+
+
+def _sweep_record(silence_s: float = 0.3):
+    """A logarithmic sweep 20 Hz - 6 kHz, 3 s at 25 kHz, with silence before and after (the
+    DAQ starts first), through a two-mode stage behind a zero-order hold (its exact ZOH
+    equivalent), 0.5 % output noise."""
+    from scipy.signal import cont2discrete, dlsim, tf2ss
+
+    fs, dur = 25e3, 3.0
+    t = np.arange(int(dur * fs)) / fs
+    k = np.log(6000 / 20) / dur
+    sweep = np.sin(2 * np.pi * 20 * (np.exp(k * t) - 1) / k)
+    z = np.zeros(int(silence_s * fs))
+    u = np.concatenate([z, sweep, z])
+    w1, w2, wz = 2 * np.pi * 1300, 2 * np.pi * 4100, 2 * np.pi * 3200
+    num = 1e-6 * np.polymul([1 / wz**2, 2 * 0.01 / wz, 1], [1.0])
+    den = np.polymul([1 / w1**2, 2 * 0.015 / w1, 1], [1 / w2**2, 2 * 0.01 / w2, 1])
+    A, B, C, D, _ = cont2discrete(tf2ss(num, den), 1 / fs, method="zoh")
+    y = dlsim((A, B, C, D, 1 / fs), u)[1][:, 0]
+    y = y + 0.005 * np.std(y) * np.random.default_rng(12).standard_normal(y.size)
+    return fs, u, y, num, den, (A, B, C, D)
+
+
+@pytest.mark.slow
+def test_a_sweep_as_a_time_series_is_within_1_5x_of_its_own_frf(tmp_path: Path):
+    """The same swept sine given as a time series (silence before and after it) and as the
+    FRF an analyser computes from it (the full-record ratio Y/U on the swept lines, written
+    here with numpy): the time series is estimated from the sweep's own lines (no Welch
+    smoothing) and its model is within 1.5x of the FRF's model's error, each against what it
+    describes (the plant with the hold's half sample; the exact sampled response)."""
+    fs, u, y, num, den, (A, B, C, D) = _sweep_record()
+    r_ts = identify(TimeSeries(fs, u, y))
+    est = r_ts.artefact.fit.estimator
+    # the sweep's own lines (0.28 Hz), merged to at most 4096 in the band (1.7 Hz): not a
+    # Welch average's 6-12 Hz
+    assert est.method == "sweep-ratio" and est.resolution_hz <= 6 * fs / u.size + 1e-9
+    assert "full-record ratio" in est.description
+    U, Y = np.fft.rfft(u), np.fft.rfft(y)
+    f = np.fft.rfftfreq(u.size, 1 / fs)
+    lines = (f >= 25) & (f <= 5800)
+    path = tmp_path / "sweep_frf.csv"
+    np.savetxt(path, np.column_stack([f[lines], (Y / U)[lines].real, (Y / U)[lines].imag]),
+               delimiter=",", header="freq_hz,re,im", comments="")
+    from fts_tool.io import read_measurement
+
+    r_frf = identify(read_measurement(path))
+    fg = np.linspace(30, 5500, 3000)
+    s = 2j * np.pi * fg
+    cont = np.polyval(num, s) / np.polyval(den, s) * np.exp(-s * 0.5 / fs)
+    zz = np.exp(s / fs)
+    sampled = np.array([(C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B))[0, 0] + D[0, 0]
+                        for z in zz])
+    e_ts = _nrmse(model_tf(r_ts.artefact.model).response_hz(fg), cont)
+    e_frf = _nrmse(model_tf(r_frf.artefact.model).response_hz(fg), sampled)
+    assert e_ts <= 1.5 * e_frf, (e_ts, e_frf)
+    assert e_ts < 0.02
