@@ -255,10 +255,10 @@ def _welch(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
 
 def is_sweep(u: NDArray[np.float64], parts: int = 16) -> bool:
     """A single sweep: the spectral centroid of ``parts`` consecutive pieces of the record
-    moves monotonically (rank correlation with time 0.95 or more), over at least a factor 1.5 (a chirp, linear or logarithmic, or a
-    stepped sine; not noise or a multisine). Pieces without the sweep (the silence a DAQ
-    records before and after it: power below 1e-4 of the strongest piece's) are left out;
-    at least 4 must carry it."""
+    moves monotonically (rank correlation with time 0.95 or more), over at least a factor
+    1.5 (a chirp, linear or logarithmic, or a stepped sine; not noise or a multisine).
+    Pieces without the sweep (the silence a DAQ records before and after it: power below
+    1e-4 of the strongest piece's) are left out; at least 4 must carry it."""
     m = u.size // parts
     if m < 16:
         return False
