@@ -466,6 +466,21 @@ def _noise_floor(val: _Lines | None, ln: _Lines) -> float:
                float(np.linalg.norm(w * sig) / np.linalg.norm(w * h)))
 
 
+def _beyond_noise(held: float | None, floor: float | None, ln: _Lines) -> list[str]:
+    """A held-out error well above what the data's measured noise accounts for: the model
+    misses part of the response, or the plant is nonlinear (distortion at the excited lines
+    of a periodic record is as repeatable as the response itself)."""
+    if held is None or floor is None or ln.measured_sigma is None:
+        return []
+    if not (held > 3 * floor and held > 0.02):
+        return []
+    return [f"the held-out error ({100 * held:.3g} %) is {held / floor:.0f}x what the data's "
+            f"noise accounts for ({100 * floor:.2g} %): the model misses part of the "
+            "response (another mode, a delay: raise ${max_order}), or the plant is not "
+            "linear (a hysteretic actuator: the model is then its best linear "
+            "approximation)"]
+
+
 def _flags(held: float | None, limit: float, floor: float | None, c: Candidate) -> list[str]:
     if held is not None and held <= limit:
         return []
@@ -538,8 +553,9 @@ def _report(ln: _Lines, chosen: Candidate, model: PlantModel, param_std: dict[st
         max_mag_error_db=q.max_mag_error_db, max_phase_error_deg=q.max_phase_error_deg,
         coherence_min=float(np.min(coh)) if coh is not None else None,
         method=f"{ln.est.method} FRF ({ln.est.n_averages} averages); {method}",
-        warnings=warnings, lines_used=int(f.size), nrmse_coherent=q_coh,
-        validation_nrmse=held, validation=val_note, screened=_screened(ln), order_scan=scan,
+        warnings=warnings + _beyond_noise(held, floor, ln), lines_used=int(f.size),
+        nrmse_coherent=q_coh, validation_nrmse=held, validation=val_note,
+        screened=_screened(ln), order_scan=scan,
         modes=[ModeEstimate(**{k: v for k, v in md.items() if v is not None}) for md in modes],
         model_mag_std_db=None if band is None else [float(x) for x in band], notes=notes,
         structure_scan=rows, weighting=chosen.weighting,
