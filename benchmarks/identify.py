@@ -8,7 +8,10 @@
 - The FSM 1->1 fit at 18-24 poles against scikit-rf's VectorFitting, timed in one run.
 
 scikit-rf is a benchmark-only dependency (pip install scikit-rf).
-Run: python benchmarks/identify.py [--big] [--channels]
+- Issue 23 (--whole): the whole command at 20 and 28 poles against scikit-rf at the same
+  order on a mirror channel (<= 2x), and the defaults on that 3840-line FRF (<= 5 s).
+
+Run: python benchmarks/identify.py [--big] [--channels] [--whole]
 """
 
 from __future__ import annotations
@@ -158,7 +161,40 @@ def fsm_comparison() -> None:
               f"in {sk[0]:.2f} s; time ratio fts/skrf {t_fts / sk[0]:.2f}")
 
 
+def whole_command() -> None:
+    """Issue 23's speed criteria: `fts identify` as a command (a fresh process: start-up,
+    reading, screening, the fit, the support rules, the artefact) at a given order against
+    scikit-rf's vector_fit at the same order on the same mirror channel; and the defaults
+    (no option) on that 3840-line FRF (budget 5 s)."""
+    d = FSM / "data"
+    f, h = channel_frf(np.load(d / "u_100mV_train.npy"), np.load(d / "y_100mV_train.npy"),
+                       0, 0, 2)
+    with tempfile.TemporaryDirectory() as tmp:
+        csv = Path(tmp) / "frf.csv"
+        np.savetxt(csv, np.column_stack([f, h.real, h.imag]), delimiter=",",
+                   header="freq_hz,re,im", comments="")
+        for poles in (20, 28):
+            cmd = [sys.executable, "-m", "fts_tool", "identify", str(csv), "--model",
+                   "rational", "--poles", str(poles), "-q", "-o", str(Path(tmp) / "p.json")]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, check=False)
+            wall = time.perf_counter() - t0
+            sk = _skrf(f, h, poles // 2)
+            ratio = "" if sk is None else f"; scikit-rf {sk[0]:.2f} s, ratio {wall / sk[0]:.2f}"
+            print(f"fts identify --poles {poles}, {f.size} lines, whole command {wall:.2f} s"
+                  f"{ratio} (budget 2x)")
+        cmd = [sys.executable, "-m", "fts_tool", "identify", str(csv), "-q", "-o",
+               str(Path(tmp) / "p.json")]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=False)
+        print(f"fts identify (defaults), {f.size} lines, whole command "
+              f"{time.perf_counter() - t0:.2f} s (budget 5 s)")
+
+
 def main() -> None:
+    if "--whole" in sys.argv:
+        whole_command()
+        return
     sizes = [1_000_000] + ([10_000_000] if "--big" in sys.argv else [])
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:

@@ -401,7 +401,7 @@ def _candidates(ln: _Lines, val: _Lines | None, opts: IdentifyOptions,
                     _p(f"{stage} ({_n} weighting)", done, total)
             best = min((c for c in out if isinstance(c.fit, RationalFit)),
                        key=lambda c: c.holdout, default=None)
-            if best is not None and ropts.order_auto:
+            if best is not None:
                 # another weighting first at the structure already chosen: it gets a scan
                 # of its own only when it does better there
                 held = probe_holdout(d, best.fit, vd)  # type: ignore[arg-type]

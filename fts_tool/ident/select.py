@@ -294,7 +294,16 @@ def _delay_search(d: FitLines, base: _Trial, t_max: float) -> tuple[float, bool]
 
     def fit_at(t: float) -> tuple[float, float]:
         if t not in cache:
-            fit = _fit_order(d, base.n_poles, base.n_zeros, t, base.fit.poles, quick=True)
+            # the residues of the delay-free fit's poles, refitted to the data with the
+            # delay taken out: one linear solve per delay (a delay moves the zeros, which
+            # the residues set, far more than the poles)
+            if base.n_poles > 6:
+                hd = d.h * np.exp(2j * np.pi * d.f * t)
+                fit = _with_delay(fit_from_poles(d.f, hd, d.w, base.fit.poles, base.n_zeros),
+                                  d, t)
+            else:
+                fit = _fit_order(d, base.n_poles, base.n_zeros, t, base.fit.poles,
+                                 quick=True)
             mp = minimum_phase(fit, d)
             cache[t] = (weighted_nrmse(d.h, fit.response(d.f), d.w),
                         weighted_nrmse(d.h, mp.response(d.f), d.w))
