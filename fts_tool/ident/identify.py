@@ -729,10 +729,19 @@ def _identify_multi(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
     fit = r.artefact.fit
     assert fit is not None and r.artefact.model is not None
     update: dict[str, object] = {"fit": fit.model_copy(update={"estimator": est})}
-    if isinstance(data, MultiSeries):
+    if isinstance(data, MultiSeries) and opts.hold == "zoh":
+        # the channel's lines had the hold taken out: its half sample back into the delay,
+        # and into the stored response
+        hold = 0.5 / data.fs
         model = r.artefact.model
-        update["model"] = model.model_copy(update={"hold_delay_s": min(0.5 / data.fs,
-                                                                       model.delay_s)})
+        update["model"] = model.model_copy(update={"delay_s": model.delay_s + hold,
+                                                   "hold_delay_s": hold})
+        frf = r.artefact.frf
+        if frf is not None:
+            f = np.asarray(frf.freq_hz)
+            h = (np.asarray(frf.re) + 1j * np.asarray(frf.im)) * np.exp(-2j * np.pi * f * hold)
+            update["frf"] = frf.model_copy(update={"re": h.real.tolist(),
+                                                   "im": h.imag.tolist()})
         update["fit"] = update["fit"].model_copy(  # type: ignore[attr-defined]
             update={"sample_rate_hz": float(data.fs)})
     return replace(r, artefact=r.artefact.model_copy(update=update))

@@ -4,6 +4,7 @@ one named channel of it as a single-channel plant."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,12 +38,21 @@ __all__ = ["matrix_of", "channel_table", "identify_channels"]
 
 
 def matrix_of(data: MultiSeries | FrfMatrix, opts: IdentifyOptions) -> MatrixLines:
-    """The FRF matrix of the data, on the options' band."""
+    """The FRF matrix of the data, on the options' band; a record's DAQ hold taken out
+    (``opts.hold``: :func:`~fts_tool.ident.frf.without_hold`)."""
     if isinstance(data, FrfMatrix):
         return matrix_lines(data, opts.fmin, opts.fmax)
-    return estimate_frf_matrix(data, fmin=opts.fmin, fmax=opts.fmax,
-                               period_samples=opts.period_samples,
-                               skip_periods=opts.skip_periods)
+    m = estimate_frf_matrix(data, fmin=opts.fmin, fmax=opts.fmax,
+                            period_samples=opts.period_samples,
+                            skip_periods=opts.skip_periods)
+    if opts.hold != "zoh":
+        return m
+    g = np.sinc(m.freq_hz / data.fs) * np.exp(-1j * np.pi * m.freq_hz / data.fs)
+    var = None if m.variance is None else m.variance / np.abs(g[:, None, None]) ** 2
+    return replace(m, h=m.h / g[:, None, None], variance=var,
+                   description=m.description + "; the zero-order hold taken out (half a "
+                   f"sample, {0.5e6 / data.fs:.4g} us, and a droop of "
+                   f"{100 * (1 - float(np.abs(g).min())):.2g} % at {m.freq_hz[-1]:.5g} Hz)")
 
 
 def _names(data: MultiSeries | FrfMatrix) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -76,11 +86,13 @@ def channel_table(data: MultiSeries | FrfMatrix, opts: IdentifyOptions
 
 
 def _zpk(fit: object, delay: float, hold: float) -> PlantModel:
+    """The channel's model: the plant's own delay and the hold's half sample on top (the
+    fit was of the plant alone, the hold taken out of the estimate)."""
     z, p = fit.zeros, fit.poles  # type: ignore[attr-defined]
     return PlantModel(structure="rational", zpk=ZpkData(
         zeros_re=z.real.tolist(), zeros_im=z.imag.tolist(), poles_re=p.real.tolist(),
-        poles_im=p.imag.tolist(), gain=fit.k), delay_s=delay,  # type: ignore[attr-defined]
-        hold_delay_s=min(hold, delay))
+        poles_im=p.imag.tolist(), gain=fit.k),  # type: ignore[attr-defined]
+        delay_s=delay + hold, hold_delay_s=hold)
 
 
 def _modes(poles: NDArray[np.complex128]) -> list[ModeEstimate]:
@@ -100,10 +112,11 @@ def _flags(held: float, limit: float) -> list[str]:
 
 def _channel(m: MatrixLines, j: int, o: int, i: int, fit: CommonFit, names: tuple, units,
              hold: float, val_what: str) -> PlantChannel:
-    f, h = m.freq_hz, m.h[:, o, i]
+    f = m.freq_hz
+    h = m.h[:, o, i] * np.exp(-2j * np.pi * f * hold)  # the record's response, hold's delay in
     rf = fit.fits[j]
     model = _zpk(rf, fit.delay, hold)
-    q = fit_quality(h, rf.response(f))
+    q = fit_quality(h, rf.response(f) * np.exp(-2j * np.pi * f * hold))
     rep = FitReport(nrmse=q.nrmse, fmin_hz=float(f[0]), fmax_hz=float(f[-1]),
                     max_mag_error_db=q.max_mag_error_db,
                     max_phase_error_deg=q.max_phase_error_deg, lines_used=int(f.size),
@@ -163,7 +176,7 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                            estimate_delay=opts.estimate_delay,
                            max_poles=opts.max_order or MAX_POLES, validation=val,
                            progress=progress)
-    hold = 0.5 / data.fs if isinstance(data, MultiSeries) else 0.0
+    hold = 0.5 / data.fs if isinstance(data, MultiSeries) and opts.hold == "zoh" else 0.0
     units = SignalUnits(input=data.input_unit, output=data.output_unit)
     val_what = ("the validation data" if validation is not None else
                 "the odd lines, the same structure fitted on the even ones")

@@ -3,7 +3,8 @@ y_train.npy --fs 6400` with no modelling option writes all 9 channels with commo
 the held-out test record its time-domain NRMSE per output is no worse than the published
 BLA's (Floren 2026: a 28th-order discrete-time state space), both computed here, the BLA
 simulated sample by sample with numpy from its stored matrices and fts's model in the
-periodic steady state from its channels' frequency responses."""
+periodic steady state from its channels' frequency responses (with the DAQ hold's droop that
+identify took out of the record)."""
 
 from __future__ import annotations
 
@@ -55,7 +56,9 @@ def test_mirror_nine_channels_common_poles_beat_the_published_bla(tmp_path: Path
     M = np.zeros((f.size, 3, 3), complex)
     for c in plant.channels:
         o, i = int(c.output[1:]) - 1, int(c.input[1:]) - 1
-        M[1:, o, i] = model_tf(c.model).response_hz(f[1:])
+        # the model is the plant behind the DAQ's hold (its half sample in the delay):
+        # the sampled record sees it times the hold's droop sinc(f/fs)
+        M[1:, o, i] = model_tf(c.model).response_hz(f[1:]) * np.sinc(f[1:] / 6400.0)
     ys_bla, ys_fts, ys_meas = [], [], []
     for rr in range(ut.shape[2]):
         u = np.concatenate([ut[:, :, rr, 0], ut[:, :, rr, 1]])
