@@ -262,16 +262,20 @@ def _crossover_epigraph(problem: Problem, cur: Evaluation, x: Array, radius: Arr
 
 
 def refine(problem: Problem, start: Evaluation, objective: str = "integral", *,
-           max_iterations: int = 100, time_budget_s: float = 2.5) -> Stage:
+           max_iterations: int = 100) -> Stage:
     """Sequential LP from ``start`` (which must meet every spec) toward a local optimum, then
     (for the integral objective) the quasi-Newton polish of :mod:`~fts_tool.tuning.polish`;
-    every design it keeps meets every spec."""
-    t0 = time.perf_counter()
+    every design it keeps meets every spec.
+
+    It stops on counts and tolerances only (the trust region below 1e-3, three steps that
+    gain less than 1e-5, or ``max_iterations``), never on elapsed time: the same problem gives
+    the same design on an idle and on a loaded machine."""
+    t0 = time.perf_counter()  # reported as the stage's solve time, never a stopping rule
     cur = start
     best = objective_value(problem, cur, objective)
     ki_floor = float(start.rho[problem.structure.integral_index])
     delta, its, stalls = 0.3, 0, 0
-    while its < max_iterations and delta > 1e-3 and time.perf_counter() - t0 < time_budget_s:
+    while its < max_iterations and delta > 1e-3:
         its += 1
         new_x = _subproblem(problem, cur, delta, objective, ki_floor)
         if new_x is None:
