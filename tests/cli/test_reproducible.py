@@ -68,7 +68,20 @@ def _plant(d: Path) -> None:
     write_json(d / "plant.json", FTS_PLANT)
 
 
-# (name, inputs builder, arguments, output) for the quick clock tests: cheap settings
+def _loop(d: Path) -> None:
+    """The plant and a PID tuned for it (no DOB or feedforward: cheap) for verify."""
+    from fts_tool.artefacts import dumps_artefact, parse_artefact
+    from fts_tool.tuning.pid import tune_pid
+
+    _plant(d)
+    c = tune_pid(parse_artefact(FTS_PLANT, "plant"), grid_points=800, dob_cutoff_hz=None,
+                 ff_cutoff_hz=None)
+    (d / "controller.json").write_text(dumps_artefact(c.artefact))
+
+
+# (name, inputs builder, arguments) for the quick clock tests: cheap settings of the commands
+# that stop on a count or a tolerance (verify's Monte-Carlo is a fixed number of seeded
+# samples: only the slow test runs it)
 QUICK: list[tuple[str, Callable[[Path], None], list[str]]] = [
     ("tune", _plant, ["tune", "plant.json", "--grid-points", "800", "--loop", "continuous",
                       "--no-dob", "--no-ff", "-q", "-o", "out.json"]),
@@ -142,6 +155,9 @@ LOADED: list[tuple[str, Callable[[Path], None], list[str]]] = [
     ("identify --order auto", _sweep, ["identify", "sweep.csv", "--fmin", "20", "--fmax",
                                        "5000", "--model", "rational", "--order", "auto",
                                        "-q", "-o", "out.json"]),
+    ("verify --monte-carlo", _loop, ["verify", "plant.json", "controller.json",
+                                     "--monte-carlo", "100", "--noise", "2nm", "-q", "-o",
+                                     "out.json"]),
 ]
 
 
