@@ -1,11 +1,5 @@
-"""``python -m fts_tool``: the command line."""
+"""``python -m fts_tool``: the command line (see :mod:`fts_tool._entry`)."""
 
-import sys
-
-try:  # Ctrl-C while the command line is still being imported: the same one line and 130
-    from .cli import main
-except KeyboardInterrupt:
-    sys.stderr.write("fts: error: interrupted\n")
-    raise SystemExit(130) from None
+from ._entry import main
 
 main()

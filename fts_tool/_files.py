@@ -2,10 +2,22 @@
 
 Outputs are written as one transaction (:class:`OutputSet`): every target is validated when it
 is declared (before the work), every payload is produced before anything touches the disk,
-regular files are written to unpredictable temporary files (``mkstemp``) in the target's
-directory and renamed over their targets only once every other output has been written, and
-the directory is fsynced after the renames. A run therefore produces all its outputs or
-changes nothing.
+and :meth:`OutputSet.commit` then
+
+1. opens the targets that are written in place (a FIFO without a reader fails here, before
+   anything else is written);
+2. writes every regular file to an unpredictable temporary file (``mkstemp``) in its
+   directory;
+3. keeps the old content of every file it is about to replace (a hard link, else a copy) and
+   renames the temporaries over their targets;
+4. writes the targets in place and standard output, last (nothing that follows can fail);
+5. removes the kept old contents and fsyncs the directories.
+
+A failure (or Ctrl-C, SIGTERM) at any step undoes the earlier ones: the renamed targets get
+their old content back (or are removed if they are new), the temporary files and the
+directories the commit created are removed. A run therefore produces all its outputs or leaves
+every file as it was; only bytes already given to standard output or a FIFO cannot be taken
+back, which is why they come last.
 
 Targets that are not regular files are never replaced: ``-`` is standard output, a character
 device or a FIFO is written in place, and a symlink is followed to the file it names. Inputs
@@ -16,6 +28,9 @@ from __future__ import annotations
 
 import errno
 import os
+import secrets
+import shutil
+import signal
 import stat
 import sys
 import tempfile
@@ -97,13 +112,64 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
+def _os_stat(path: str, what: str, where: str) -> os.stat_result | None:
+    """``os.stat`` of ``path`` as the OS resolves it; None if it does not exist."""
+    try:
+        return os.stat(path)
+    except FileNotFoundError:
+        return None
+    except NotADirectoryError:
+        raise InputError(f"cannot use it as the {what}: a file on its path is not a directory",
+                         where=where) from None
+    except OSError as err:
+        raise InputError(f"cannot use it as the {what} ({err.strerror})", where=where) from None
+
+
+def _check_name(given: str, what: str, *, directory: bool = False) -> None:
+    """A path the OS would refuse or read as something else is refused as given, before any
+    normalisation hides it (``out.json/`` names a directory; ``nosuchdir/../c.json`` does
+    not exist for the OS although it normalises to ``c.json``)."""
+    kind = "a directory name" if directory else "a file name"
+    if not given:
+        raise InputError(f"expected {kind} for the {what}, found an empty string", where=what)
+    if "\0" in given:
+        raise InputError(f"expected {kind} for the {what}, found a NUL character",
+                         where=repr(given))
+    tail = os.path.basename(given)
+    if not directory and (tail in ("", ".", "..")):
+        ending = "'/'" if not tail else repr(tail)
+        raise InputError(f"expected a file name for the {what}, found a directory path (it "
+                         f"ends in {ending})", where=given)
+    parent = os.path.dirname(given.rstrip("/")) or ("/" if given.startswith("/") else ".")
+    st = _os_stat(parent, what, given)
+    if st is None:
+        raise InputError(f"the {what}'s directory does not exist", where=parent)
+    if not stat.S_ISDIR(st.st_mode):
+        raise InputError(f"the {what}'s directory is not a directory", where=parent)
+
+
+def _replaceable(real: Path, st: os.stat_result, given: str, what: str) -> None:
+    """In a sticky directory (/tmp, a shared drop box) only a file's owner, the directory's
+    owner or root may replace it: refused now, not after the other outputs were renamed."""
+    try:
+        dst = os.stat(real.parent)
+    except OSError:
+        return
+    uid = os.geteuid()
+    if dst.st_mode & stat.S_ISVTX and uid not in (0, st.st_uid, dst.st_uid):
+        raise InputError(f"cannot replace the {what}: it belongs to another user (uid "
+                         f"{st.st_uid}) in a sticky directory, where only its owner may "
+                         "replace it", where=given)
+
+
 def resolve_target(path: str | os.PathLike[str], *, what: str = "output") -> Target:
     """Validate an output path without touching it.
 
     Raises
     ------
     InputError
-        A directory, a missing or non-writable directory, a name too long for the file
+        A directory or a path that names one (``out.json/``), a missing or non-writable
+        directory, another user's file in a sticky directory, a name too long for the file
         system.
     """
     given = os.fspath(path)
@@ -112,16 +178,9 @@ def resolve_target(path: str | os.PathLike[str], *, what: str = "output") -> Tar
             raise InputError(f"cannot write the {what}: standard output is closed",
                              where="stdout")
         return Target(given, None, "stdout")
-    if not given:
-        raise InputError(f"expected a file name for the {what}, found an empty string",
-                         where=what)
+    _check_name(given, what)
     real = Path(os.path.realpath(given))  # follows every symlink, dangling ones too
-    try:
-        st = os.stat(real)
-    except FileNotFoundError:
-        st = None
-    except OSError as err:
-        raise InputError(f"cannot use it as the {what} ({err.strerror})", where=given) from None
+    st = _os_stat(str(real), what, given)
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise InputError(f"expected a file for the {what}, found a directory", where=given)
     if st is not None and not stat.S_ISREG(st.st_mode):
@@ -133,11 +192,13 @@ def resolve_target(path: str | os.PathLike[str], *, what: str = "output") -> Tar
         raise InputError(f"the {what}'s directory does not exist", where=str(directory))
     if not os.access(directory, os.W_OK | os.X_OK):
         raise InputError(f"the {what}'s directory is not writable", where=str(directory))
+    if st is not None:
+        _replaceable(real, st, given, what)
     try:
         name_max = os.pathconf(directory, "PC_NAME_MAX")
     except (OSError, ValueError):
         name_max = 255
-    # the temporary file is the target's name with a prefix and a suffix
+    # the temporary and the kept old file are the target's name with a prefix and a suffix
     if len(os.fsencode(real.name)) + 16 > name_max:
         raise InputError(f"the file name is too long ({len(real.name)} characters; the file "
                          f"system allows {name_max - 16} for an fts output)", where=given)
@@ -151,7 +212,8 @@ def _write_fd(fd: int, data: bytes) -> None:
         view = view[n:]
 
 
-def _write_special(target: Target, data: bytes) -> None:
+def _open_special(target: Target) -> int:
+    """The target written in place, opened now (before anything else is written)."""
     assert target.path is not None
     try:
         # O_NONBLOCK: a FIFO without a reader fails at once (ENXIO) instead of hanging
@@ -161,12 +223,18 @@ def _write_special(target: Target, data: bytes) -> None:
         raise InputError(f"cannot write the output ({reason})", where=target.given) from None
     try:
         os.set_blocking(fd, True)
+    except OSError:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _write_special(target: Target, fd: int, data: bytes) -> None:
+    try:
         _write_fd(fd, data)
     except OSError as err:
         raise InputError(f"cannot write the output ({err.strerror})",
                          where=target.given) from None
-    finally:
-        os.close(fd)
 
 
 def write_stdout(data: bytes) -> None:
@@ -224,26 +292,169 @@ def _temp_for(target: Target, data: bytes) -> str:
     return tmp
 
 
-def _temp_checked(target: Target, data: bytes) -> str:
+def _keep_old(path: Path) -> str | None:
+    """The old content of ``path`` under a hidden name beside it, to restore if the commit
+    fails: a hard link (the same file, mode and owner), else a copy; None when the path does
+    not exist (or neither can be made: then the file is renamed over last)."""
+    if not path.exists():
+        return None
+    for _ in range(8):
+        keep = path.parent / f".{path.name}.{secrets.token_hex(4)}.old"
+        try:
+            os.link(path, keep, follow_symlinks=False)
+            return str(keep)
+        except FileExistsError:
+            continue
+        except OSError:  # no hard links here (a file system, protected_hardlinks)
+            break
     try:
-        return _temp_for(target, data)
-    except OSError as err:
-        raise InputError(f"cannot write the output ({err.strerror})",
-                         where=target.given) from None
+        fd, keep_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".old",
+                                         dir=path.parent)
+    except OSError:
+        return None
+    try:
+        with open(path, "rb") as src, os.fdopen(fd, "wb") as dst:
+            shutil.copyfileobj(src, dst)
+        shutil.copymode(path, keep_name)
+    except OSError:
+        os.unlink(keep_name)
+        return None
+    return keep_name
 
 
-def _undo(temps: list[tuple[str, Target]], created: list[Path]) -> None:
-    """Remove the temporary files and the directories this commit created."""
-    for tmp, _ in temps:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-    for d in reversed(created):
-        try:
-            d.rmdir()
-        except OSError:
-            pass
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block is done (the renames and their undoing are
+    short and must not stop half-way)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, ValueError, OSError):  # not POSIX, or not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@dataclass
+class _Renamed:
+    target: Path
+    old: str | None  # the kept old content, or None for a new file
+    inode: tuple[int, int]  # the file the commit put there
+
+
+class _Commit:
+    """The steps of :meth:`OutputSet.commit` and what each did, to undo them."""
+
+    def __init__(self) -> None:
+        self.fds: dict[int, int] = {}  # item index -> open special target
+        self.created: list[Path] = []
+        self.temps: list[tuple[str, Target]] = []
+        self.kept: dict[str, str | None] = {}  # target path -> kept old content
+        self.renamed: list[_Renamed] = []
+
+    def open_specials(self, produced: list[tuple[Target, bytes]]) -> None:
+        for i, (target, _) in enumerate(produced):
+            if target.kind == "special":
+                self.fds[i] = _open_special(target)
+
+    def make_dirs(self, dirs: list[Path]) -> None:
+        for d in dirs:
+            if not d.exists():
+                try:
+                    d.mkdir()
+                except OSError as err:
+                    raise InputError(f"cannot create the directory ({err.strerror})",
+                                     where=str(d)) from None
+                self.created.append(d)
+
+    def write_temps(self, produced: list[tuple[Target, bytes]]) -> None:
+        for target, data in produced:
+            if target.kind == "file":
+                try:
+                    self.temps.append((_temp_for(target, data), target))
+                except OSError as err:
+                    raise InputError(f"cannot write the output ({err.strerror})",
+                                     where=target.given) from None
+
+    def rename(self) -> None:
+        for _, target in self.temps:
+            assert target.path is not None
+            self.kept[str(target.path)] = _keep_old(target.path)
+        # the files whose old content could not be kept go last: fewest steps after them
+        order = sorted(self.temps, key=lambda tt: (
+            tt[1].path is not None and tt[1].path.exists()
+            and self.kept[str(tt[1].path)] is None))
+        with _signals_held():
+            for tmp, target in order:
+                assert target.path is not None
+                st = os.stat(tmp)
+                try:
+                    os.replace(tmp, target.path)
+                except OSError as err:
+                    raise InputError(f"cannot replace the output ({err.strerror})",
+                                     where=target.given) from None
+                self.renamed.append(_Renamed(target.path, self.kept.pop(str(target.path)),
+                                             (st.st_dev, st.st_ino)))
+
+    def write_streams(self, produced: list[tuple[Target, bytes]]) -> None:
+        for i, (target, data) in enumerate(produced):
+            if target.kind == "special":
+                _write_special(target, self.fds[i], data)
+        for target, data in produced:
+            if target.kind == "stdout":
+                write_stdout(data)
+
+    def undo(self) -> None:
+        """Put every file back as it was (best effort: each step is tried)."""
+        with _signals_held():
+            for r in reversed(self.renamed):
+                try:
+                    if r.old is not None:
+                        os.replace(r.old, r.target)
+                    else:
+                        st = os.stat(r.target)
+                        if (st.st_dev, st.st_ino) == r.inode:  # still the one we put there
+                            os.unlink(r.target)
+                except OSError:
+                    pass
+            self.renamed.clear()
+            for tmp, _ in self.temps:
+                _unlink_quietly(tmp)
+            for keep in self.kept.values():
+                if keep is not None:
+                    _unlink_quietly(keep)
+            for d in reversed(self.created):
+                try:
+                    d.rmdir()
+                except OSError:
+                    pass
+            self.close()
+
+    def finish(self) -> None:
+        for r in self.renamed:
+            if r.old is not None:
+                _unlink_quietly(r.old)
+        self.close()
+        for directory in {r.target.parent for r in self.renamed}:
+            _fsync_dir(directory)
+
+    def close(self) -> None:
+        for fd in self.fds.values():
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self.fds.clear()
+
+
+def _unlink_quietly(path: str) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
 
 
 def _fsync_dir(directory: Path) -> None:
@@ -259,46 +470,80 @@ def _fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
+@dataclass(frozen=True)
+class _Dir:
+    """A declared output directory and the names its files may take."""
+
+    path: Path
+    what: str
+    names: frozenset[str]
+    suffixes: frozenset[str]
+
+    def holds(self, path: Path) -> bool:
+        """Whether ``path`` is a name this directory's files may take."""
+        return path.parent == self.path and (
+            path.name in self.names or path.suffix.lower() in self.suffixes)
+
+
 class OutputSet:
     """The outputs of one run, written together by :meth:`commit`."""
 
     def __init__(self) -> None:
         self._items: list[tuple[Target, Payload]] = []
-        self._seen: dict[str, str] = {}
-        self._dirs: list[Path] = []
+        self._seen: dict[str, tuple[str, str]] = {}  # resolved path -> (what, as given)
+        self._dirs: list[Path] = []  # the ones to create at commit
+        self._declared_dirs: list[_Dir] = []
 
-    def declare_dir(self, path: str | os.PathLike[str], *, what: str = "output directory"
-                    ) -> Path:
+    def declare_dir(self, path: str | os.PathLike[str], *, what: str = "output directory",
+                    names: tuple[str, ...] = (), suffixes: tuple[str, ...] = ()) -> Path:
         """A directory for several outputs, created at :meth:`commit` if it does not exist
-        (and removed again if the commit fails)."""
-        real = Path(os.path.realpath(os.fspath(path)))
-        if real.exists():
-            if not real.is_dir():
+        (and removed again if the commit fails). ``names`` and ``suffixes`` (".png") are the
+        files it may receive: another output of the run with one of them is refused now,
+        before the work (it would be overwritten by the directory's file)."""
+        given = os.fspath(path)
+        _check_name(given, what, directory=True)
+        real = Path(os.path.realpath(given))
+        st = _os_stat(str(real), what, given)
+        if st is not None:
+            if not stat.S_ISDIR(st.st_mode):
                 raise InputError(f"expected a directory for the {what}, found a file",
-                                 where=os.fspath(path))
+                                 where=given)
             if not os.access(real, os.W_OK | os.X_OK):
-                raise InputError(f"the {what} is not writable", where=os.fspath(path))
+                raise InputError(f"the {what} is not writable", where=given)
         elif real.parent not in self._dirs:
             if not real.parent.is_dir():
-                raise InputError(f"the {what}'s parent directory does not exist",
-                                 where=os.fspath(path))
+                raise InputError(f"the {what}'s parent directory does not exist", where=given)
             if not os.access(real.parent, os.W_OK | os.X_OK):
                 raise InputError(f"the {what}'s parent directory is not writable",
-                                 where=os.fspath(path))
+                                 where=given)
+        if st is None:
             self._dirs.append(real)
-        else:
-            self._dirs.append(real)
+        if str(real) in self._seen:
+            raise InputError(f"the {what} is also the {self._seen[str(real)][0]}: give another "
+                             "directory", where=given)
+        d = _Dir(real, what, frozenset(names), frozenset(s.lower() for s in suffixes))
+        for key, (other, other_given) in self._seen.items():
+            if key != STDOUT and d.holds(Path(key)):
+                raise InputError(f"the {other} is a file the {what} receives: give a file "
+                                 "outside it or another name", where=other_given)
+        self._declared_dirs.append(d)
         return real
 
     def add_in(self, directory: Path, name: str, payload: Payload, *,
                what: str = "output") -> None:
         """A file ``name`` inside a directory from :meth:`declare_dir`."""
         path = directory / name
+        declared = [d for d in self._declared_dirs if d.path == directory]
+        # a name the directory did not reserve could not be checked against the other outputs
+        assert all(d.holds(path) for d in declared if d.names or d.suffixes), path
+        if str(path) in self._seen:
+            raise InputError(f"the {self._seen[str(path)][0]} is also the {what} of the "
+                             "directory: give another file", where=str(path))
         if directory in self._dirs:
             target = Target(str(path), path, "file")
         else:
             target = resolve_target(path, what=what)
-        self._seen[str(target.path)] = what
+        self._seen[str(target.path)] = (what, target.given)
         self._items.append((target, payload))
 
     def declare(self, path: str | os.PathLike[str], *, what: str = "output") -> Target:
@@ -306,10 +551,19 @@ class OutputSet:
         target = resolve_target(path, what=what)
         _refuse_input(target, what)
         key = STDOUT if target.path is None else str(target.path)
-        if key in self._seen and key != STDOUT:
-            raise InputError(f"the {what} is also the {self._seen[key]}: give two different "
+        if key in self._seen:
+            other = self._seen[key][0]
+            if key == STDOUT:
+                raise InputError(f"standard output is already the {other}: give a file for "
+                                 f"the {what}", where=target.given)
+            raise InputError(f"the {what} is also the {other}: give two different "
                              "files", where=target.given)
-        self._seen[key] = what
+        if target.path is not None:
+            for d in self._declared_dirs:
+                if target.path == d.path or d.holds(target.path):
+                    raise InputError(f"the {what} is a file the {d.what} receives: give a "
+                                     "file outside it or another name", where=target.given)
+        self._seen[key] = (what, target.given)
         return target
 
     def set(self, target: Target, payload: Payload) -> None:
@@ -322,34 +576,32 @@ class OutputSet:
         self.set(self.declare(path, what=what), payload)
 
     def commit(self) -> None:
-        """Produce every payload, write temporaries and special targets, then rename."""
+        """Produce every payload, then write everything or nothing (see the module's
+        docstring for the steps).
+
+        Raises
+        ------
+        InputError
+            An output cannot be written (its name and the system's reason); every file is
+            then as it was before the commit.
+        """
         for target, _ in self._items:  # inputs read after the outputs were declared
-            _refuse_input(target, self._seen.get(str(target.path), "output"))
+            _refuse_input(target, self._seen.get(str(target.path), ("output", ""))[0])
         produced: list[tuple[Target, bytes]] = []
         for target, payload in self._items:
             data = payload() if callable(payload) else payload
             produced.append((target, data.encode("utf-8") if isinstance(data, str) else data))
-        temps: list[tuple[str, Target]] = []
-        created: list[Path] = []
+        step = _Commit()
         try:
-            for d in self._dirs:
-                if not d.exists():
-                    d.mkdir()
-                    created.append(d)
-            temps += [(_temp_checked(t, data), t) for t, data in produced if t.kind == "file"]
-            for target, data in produced:
-                if target.kind == "special":
-                    _write_special(target, data)
-                elif target.kind == "stdout":
-                    write_stdout(data)
-            for tmp, target in temps:
-                assert target.path is not None
-                os.replace(tmp, target.path)
+            step.open_specials(produced)
+            step.make_dirs(self._dirs)
+            step.write_temps(produced)
+            step.rename()
+            step.write_streams(produced)
         except BaseException:
-            _undo(temps, created)
+            step.undo()
             raise
-        for directory in {t.path.parent for _, t in temps if t.path is not None}:
-            _fsync_dir(directory)
+        step.finish()
         self._items.clear()
         self._dirs.clear()
 

@@ -19,6 +19,35 @@ from .._version import DISTRIBUTION, __version__
 from .common import EXIT_ERROR, EXIT_INTERRUPTED, error_line
 
 
+class _Unusable(Exception):
+    """A command-line value refused before click converts it."""
+
+
+# the options whose value is a directory (every other path an option or argument takes names
+# a file)
+DIRECTORY_OPTIONS = ("--plots", "--plot-fe", "--out")
+
+
+def _refuse_unusable(args: list[str]) -> None:
+    """Values the conversion to a path would change into something else, refused as given:
+    an empty one (no file, number or unit is ''; as a path it becomes the current directory)
+    and a file name ending in '/', '/.' or '/..' (the OS reads a directory there; as a path
+    ``out.json/`` becomes ``out.json``)."""
+    for i, a in enumerate(args):
+        if a == "--":
+            return
+        opt, value = (a.split("=", 1) if a.startswith("--") and "=" in a else
+                      (args[i - 1] if i and args[i - 1].startswith("-") else "argument", a))
+        if a.startswith("-") and "=" not in a:
+            continue
+        if value == "":
+            raise _Unusable(f"{opt}: expected a value, found an empty string")
+        if opt not in DIRECTORY_OPTIONS and value.endswith(("/", "/.", "/..")):
+            ending = value[len(value.rstrip("./")):]
+            raise _Unusable(f"{value}: expected a file name, found a directory path (it "
+                            f"ends in '{ending}')")
+
+
 class _OneLineGroup(TyperGroup):
     """Click's usage errors (three lines with a usage banner) folded into one line."""
 
@@ -26,9 +55,13 @@ class _OneLineGroup(TyperGroup):
              complete_var: str | None = None, standalone_mode: bool = True,
              windows_expand_args: bool = True, **extra: Any) -> Any:
         try:
+            _refuse_unusable(list(sys.argv[1:] if args is None else args))
             rv = super().main(args, prog_name, complete_var, standalone_mode=False,
                               windows_expand_args=windows_expand_args, **extra)
             code = rv if isinstance(rv, int) else 0
+        except _Unusable as err:
+            error_line(str(err))
+            code = EXIT_ERROR
         except typer.Abort:
             error_line("interrupted")
             code = EXIT_INTERRUPTED

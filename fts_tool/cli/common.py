@@ -11,11 +11,13 @@ from __future__ import annotations
 import functools
 import inspect
 import math
+import os
 import signal
 import sys
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -35,6 +37,9 @@ _console: Console | None = None
 
 EXIT_OK, EXIT_FAILED, EXIT_ERROR, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
+# whether the running command was given -o (:func:`declare_outputs`), set by :func:`boundary`
+_OUTPUT_GIVEN: ContextVar[bool] = ContextVar("fts_output_given", default=True)
+
 
 class Terminated(BaseException):
     """SIGTERM (what CI runners send on cancel), raised where the process is, so every
@@ -51,10 +56,63 @@ def console() -> Console:
     return _console
 
 
+class SafeStream:
+    """Standard error for fts's own messages: when it is closed (``2>&-``) or its reader has
+    gone (a dead pipe), what cannot be written is dropped, since there is nowhere left to say
+    so, and the exit code stays the run's own (a CI gate must not read "failed" for "could
+    not print the summary"). Everything else is the wrapped stream's."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+        self._dead = stream is None
+
+    def write(self, text: str) -> int:
+        """Write and flush ``text``; nothing if the stream is gone."""
+        if not self._dead:
+            try:
+                self._stream.write(text)
+                self._stream.flush()
+            except (OSError, ValueError) as err:
+                self._gone(err)
+        return len(text)
+
+    def flush(self) -> None:
+        """Flush the stream, if it is still there."""
+        if not self._dead:
+            try:
+                self._stream.flush()
+            except (OSError, ValueError) as err:
+                self._gone(err)
+
+    def isatty(self) -> bool:
+        """Whether the stream is a terminal (never when it is gone)."""
+        try:
+            return not self._dead and bool(self._stream.isatty())
+        except (OSError, ValueError, AttributeError):
+            return False
+
+    def _gone(self, err: BaseException) -> None:
+        self._dead = True
+        if isinstance(err, BrokenPipeError):
+            # the reader went away: /dev/null takes the descriptor, so that the interpreter's
+            # final flush of the buffered rest does not fail (and print) at exit
+            try:
+                null = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(null, self._stream.fileno())
+                os.close(null)
+            except (OSError, ValueError, AttributeError):
+                pass
+
+    def __getattr__(self, name: str) -> Any:
+        if self._stream is None:
+            raise AttributeError(name)
+        return getattr(self._stream, name)
+
+
 def error_line(message: str) -> None:
-    """The one line of a failed run."""
-    sys.stderr.write(f"fts: error: {' '.join(message.split())}\n")
-    sys.stderr.flush()
+    """The one line of a failed run (dropped if standard error is gone)."""
+    stream = sys.stderr if isinstance(sys.stderr, SafeStream) else SafeStream(sys.stderr)
+    stream.write(f"fts: error: {' '.join(message.split())}\n")
 
 
 def _flag_names(fn: Callable[..., Any]) -> tuple[dict[str, str], list[str]]:
@@ -77,15 +135,21 @@ def _on_sigterm(signum: int, frame: Any) -> None:
 
 @contextmanager
 def _signals() -> Iterator[None]:
+    """While the command works, Ctrl-C raises KeyboardInterrupt and SIGTERM
+    :class:`Terminated` where the process is, so that every cleanup runs (an ignored SIGINT,
+    as under ``nohup``, stays ignored); the start-up handlers come back afterwards."""
     try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, _on_sigterm)}
     except ValueError:  # not the main thread (e.g. an embedding test runner)
         yield
         return
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def boundary(fn: F) -> F:
@@ -101,9 +165,6 @@ def boundary(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from .._files import inputs_guarded, note_inputs
-        from ..errors import FtsError
-
         names = dict(flags)
         given: list[str] = []  # the positional arguments are the command's input files
         for a in arguments:
@@ -111,37 +172,53 @@ def boundary(fn: F) -> F:
             if v is not None:  # a variadic argument (several plants) names them all
                 names[a] = ", ".join(map(str, v)) if isinstance(v, list | tuple) else str(v)
                 given += [str(x) for x in v] if isinstance(v, list | tuple) else [str(v)]
-        caught: list[warnings.WarningMessage] = []
+        stderr = sys.stderr
+        sys.stderr = SafeStream(stderr)
+        token = _OUTPUT_GIVEN.set(kwargs.get("output") is not None)
         try:
-            with _signals(), inputs_guarded(), warnings.catch_warnings(record=True) as caught:
-                note_inputs(given)
-                warnings.simplefilter("default")
-                rv = fn(*args, **kwargs)
-        except typer.Exit as done:
-            if done.exit_code == EXIT_FAILED:  # the run finished: its warnings still count
-                _warnings_shown(caught, kwargs)
-            raise
-        except FtsError as err:
-            error_line(err.render(names))
-            raise typer.Exit(err.exit_code) from None
-        except KeyboardInterrupt:
-            error_line("interrupted")
-            raise typer.Exit(EXIT_INTERRUPTED) from None
-        except Terminated:
-            error_line("terminated")
-            raise typer.Exit(EXIT_TERMINATED) from None
-        except MemoryError:
-            error_line("out of memory: the input or an option asks for more than this "
-                       "machine has")
-            raise typer.Exit(EXIT_ERROR) from None
-        except Exception as err:  # an fts bug: still one line, never exit 1
-            text = str(err).splitlines()[0] if str(err) else ""
-            error_line(f"internal error: {type(err).__name__}: {text[:300]} (please report)")
-            raise typer.Exit(EXIT_ERROR) from None
-        _warnings_shown(caught, kwargs)
-        return rv
+            return _guarded(fn, args, kwargs, names, given)
+        finally:
+            _OUTPUT_GIVEN.reset(token)
+            sys.stderr = stderr
 
     return wrapper  # type: ignore[return-value]
+
+
+def _guarded(fn: Callable[..., Any], args: Any, kwargs: dict[str, Any], names: dict[str, str],
+             given: list[str]) -> Any:
+    """The body of :func:`boundary`'s wrapper."""
+    from .._files import inputs_guarded, note_inputs
+    from ..errors import FtsError
+
+    caught: list[warnings.WarningMessage] = []
+    try:
+        with _signals(), inputs_guarded(), warnings.catch_warnings(record=True) as caught:
+            note_inputs(given)
+            warnings.simplefilter("default")
+            rv = fn(*args, **kwargs)
+    except typer.Exit as done:
+        if done.exit_code == EXIT_FAILED:  # the run finished: its warnings still count
+            _warnings_shown(caught, kwargs)
+        raise
+    except FtsError as err:
+        error_line(err.render(names))
+        raise typer.Exit(err.exit_code) from None
+    except KeyboardInterrupt:
+        error_line("interrupted")
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except Terminated:
+        error_line("terminated")
+        raise typer.Exit(EXIT_TERMINATED) from None
+    except MemoryError:
+        error_line("out of memory: the input or an option asks for more than this "
+                   "machine has")
+        raise typer.Exit(EXIT_ERROR) from None
+    except Exception as err:  # an fts bug: still one line, never exit 1
+        text = str(err).splitlines()[0] if str(err) else ""
+        error_line(f"internal error: {type(err).__name__}: {text[:300]} (please report)")
+        raise typer.Exit(EXIT_ERROR) from None
+    _warnings_shown(caught, kwargs)
+    return rv
 
 
 def _warnings_shown(caught: list[warnings.WarningMessage], kwargs: dict[str, Any]) -> None:
@@ -195,7 +272,12 @@ def artefact_json(model: BaseModel) -> str:
 
 def declare_outputs(outs: OutputSet, output: Path | str, *, json_out: bool
                     ) -> tuple[Target, Target | None]:
-    """The artefact's target and, with ``--json``, standard output (validated now)."""
+    """The artefact's target and, with ``--json``, standard output (validated now).
+
+    With ``--json`` and no ``-o`` the artefact goes to standard output only: the default file
+    name is not written (it would silently replace a file the user did not name)."""
+    if json_out and not _OUTPUT_GIVEN.get():
+        return outs.declare("-", what="artefact (JSON on stdout)"), None
     t = outs.declare(output, what="artefact")
     return t, (outs.declare("-", what="JSON on stdout") if json_out and str(output) != "-"
                else None)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +21,6 @@ def demo_cmd(
     quiet: bool = QuietOpt,
 ) -> None:
     """Run optimize -> identify -> tune -> verify on the FTS paper's system (no network)."""
-    import json
-
-    from .._files import write_stdout
     from ..errors import InputError
     from ..workflows.demo import run_demo
 
@@ -34,10 +30,10 @@ def demo_cmd(
     out = Path(out_given)
     show = not (quiet or json_out)
     with progress_bar(quiet, json_out) as bar:
+        # the summary on stdout is part of the run's outputs: a closed stdout is refused
+        # before the work, a broken one takes the directory's files back with it
         summary = run_demo(out, command=sys.argv, progress=bar or (
-            _steps_printed if show else None))
-    if json_out:
-        write_stdout((json.dumps(asdict(summary), indent=2, default=str) + "\n").encode())
+            _steps_printed if show else None), summary_to="-" if json_out else None)
     if show:
         _table(summary, out)
     if not summary.passed:

@@ -72,7 +72,8 @@ def optimize_cmd(
                                       ("plot_mode", plot_mode, "mode-shape figure"),
                                       ("plant_out", plant_out, "predicted plant"))
              if path is not None}
-    fe_dir = outs.declare_dir(plot_fe, what="FE plots directory") if plot_fe else None
+    fe_dir = outs.declare_dir(plot_fe, what="FE plots directory", suffixes=(".png",)) \
+        if plot_fe else None
     cfg = load_config(config)
     tol = None if tolerance is None else parse_quantity(tolerance, default_unit="m",
                                                         where="${tolerance}")

@@ -228,7 +228,9 @@ def _declare_plots(outs: Any, plots: Path | None, plot_format: str) -> Path | No
     if plot_format not in ("png", "svg"):
         raise InputError(f"unknown plot format {plot_format!r}; expected png or svg",
                          where="${plot_format}")
-    return None if plots is None else outs.declare_dir(plots, what="plots directory")
+    return None if plots is None else outs.declare_dir(
+        plots, what="plots directory", names=("report.md", "report.html"),
+        suffixes=(f".{plot_format}",))
 
 
 def _set_plots(outs: Any, directory: Path, result: Any, fmt_: str) -> None:

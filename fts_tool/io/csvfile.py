@@ -55,7 +55,7 @@ def read_header(path: str | os.PathLike[str]) -> CsvHeader:
         raise InputError(f"cannot read file ({err.strerror})", where=where) from None
     bom = 3 if head.startswith(b"\xef\xbb\xbf") else 0
     lines = head[bom:].split(b"\n", 2)
-    if len(lines) < 2 and len(head) >= 2 * MAX_LINE_BYTES:
+    if len(lines[0].rstrip(b"\r")) > MAX_LINE_BYTES:
         raise InputError(f"expected a header line of at most {MAX_LINE_BYTES} bytes, found a "
                          "longer one (is this a CSV file?)", where=where)
     header = _decode(lines[0], where).strip("\r")
@@ -79,6 +79,7 @@ def _blocks(fh: io.BufferedReader, where: str) -> Iterator[tuple[bytes, int]]:
         chunk = fh.read(BLOCK_BYTES)
         if not chunk:
             if rest.strip():
+                _check_line_lengths(rest, offset, where)
                 yield rest, offset
             return
         data = rest + chunk
@@ -89,9 +90,26 @@ def _blocks(fh: io.BufferedReader, where: str) -> Iterator[tuple[bytes, int]]:
                                  f"longer one at offset {offset}", where=where)
             rest = data
             continue
+        _check_line_lengths(data[:cut + 1], offset, where)
         yield data[:cut + 1], offset
         offset += cut + 1
         rest = data[cut + 1:]
+
+
+def _check_line_lengths(block: bytes, offset: int, where: str) -> None:
+    """Every line of a block of whole lines is at most :data:`MAX_LINE_BYTES` long (a block
+    ends at a line break, so one line may be as long as the block)."""
+    b = np.frombuffer(block, dtype=np.uint8)
+    ends = np.flatnonzero(b == 10)
+    if block and block[-1:] != b"\n":  # the last line of a file without a final line break
+        ends = np.append(ends, b.size)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    long = np.flatnonzero(ends - starts > MAX_LINE_BYTES)
+    if long.size:
+        i = int(long[0])
+        raise InputError(f"expected lines of at most {MAX_LINE_BYTES} bytes, found one of "
+                         f"{int(ends[i] - starts[i])} bytes at offset {offset + int(starts[i])}",
+                         where=where)
 
 
 def _check_fields(raw: bytes, header: CsvHeader, where: str, row0: int) -> None:

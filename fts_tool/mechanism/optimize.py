@@ -244,7 +244,10 @@ def _batch_cost(mech: Mechanism, cfg: OptimizeConfig, X: NDArray) -> NDArray:
     return np.asarray(o + _penalty(perf, vals, cfg))
 
 
-def _worker_init(cfg: OptimizeConfig) -> None:
+def _worker_init(cfg: OptimizeConfig, parent_pid: int) -> None:
+    from .._process import worker_started
+
+    worker_started(parent_pid)  # dies with the parent; the parent alone handles signals
     _WORKER["cfg"] = cfg
     _WORKER["mech"] = cfg.mechanism()
 
@@ -282,8 +285,8 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     lo, hi = _bounds(cfg)
     history: list[float] = []
     count = [0]
-    pool = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(cfg,)) \
-        if workers > 1 else None
+    pool = ProcessPoolExecutor(workers, initializer=_worker_init,
+                               initargs=(cfg, os.getpid())) if workers > 1 else None
 
     def batch_cost(X: NDArray) -> NDArray:
         X = np.atleast_2d(X)

@@ -8,13 +8,42 @@ no GUI backend); :func:`figure_bytes` renders one for the output transaction.
 from __future__ import annotations
 
 import io
+import os
 from typing import Any
 
-__all__ = ["figure_bytes", "new_figure"]
+__all__ = ["figure_bytes", "new_figure", "prepare_matplotlib"]
+
+_PREPARED = False
+
+
+def prepare_matplotlib() -> None:
+    """Import matplotlib so that the environment cannot break or clutter a run.
+
+    - ``MPLBACKEND`` is not read: fts draws on the Agg canvas without pyplot, so no backend
+      is used, and an invalid one (``MPLBACKEND=bogus``) made the import fail;
+    - matplotlib's log records get a ``NullHandler``: with a read-only or missing HOME or
+      MPLCONFIGDIR it logs that it made a temporary cache directory, which Python's
+      last-resort handler printed on standard error (lines beside fts's own, even with
+      ``-q``). An application that configures logging still receives them.
+    """
+    global _PREPARED
+    if _PREPARED:
+        return
+    import logging
+
+    logging.getLogger("matplotlib").addHandler(logging.NullHandler())
+    backend = os.environ.pop("MPLBACKEND", None)
+    try:
+        import matplotlib  # noqa: F401
+    finally:
+        if backend is not None:
+            os.environ["MPLBACKEND"] = backend
+    _PREPARED = True
 
 
 def new_figure(**kwargs: Any) -> Any:
     """A ``Figure`` with the Agg canvas (``figsize`` etc. as for ``plt.figure``)."""
+    prepare_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

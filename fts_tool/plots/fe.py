@@ -7,13 +7,14 @@ from typing import Any
 import numpy as np
 
 from ..mechanism.fe import FeResult
-from . import new_figure
+from . import new_figure, prepare_matplotlib
 
 __all__ = ["fe_figures"]
 
 
 def fe_figures(fe: FeResult) -> dict[str, Any]:
     """``{"fe_mesh": Figure, "fe_mode1": Figure}`` of a check run with ``keep_mesh``."""
+    prepare_matplotlib()
     from matplotlib.tri import Triangulation
 
     assert fe.mesh is not None and fe.mode_shape is not None

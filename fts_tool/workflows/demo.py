@@ -17,10 +17,11 @@ Every file is written at the end, in one transaction (:class:`fts_tool._files.Ou
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -193,20 +194,47 @@ def _files(c: dict[str, Any], s: DemoSummary) -> dict[str, str | bytes]:
     return files
 
 
+# the files of the demo directory (and of its verify/ directory: figures and report.md)
+DEMO_FILES = ("mechanism.json", "plant_eq19.json", "sweep.csv", "plant.json", "controller.json",
+              "controller.h", "report.json", "junit.xml", "report.md", "report.html",
+              "convergence.png", "mode.png", "bode.png", "nyquist.png", "verify")
+
+
 def run_demo(out: str | os.PathLike[str], *, command: list[str] | None = None,
-             progress: Progress | None = None) -> DemoSummary:
+             progress: Progress | None = None,
+             summary_to: str | os.PathLike[str] | None = None) -> DemoSummary:
     """Run the chain and write every artefact, figure and report into the directory ``out``.
 
-    The directory is validated first (it may exist; its parent must) and written at the end,
-    so a failed run leaves it as it was. ``progress(stage, done, total)``
-    (:mod:`fts_tool.progress`) follows the :data:`DEMO_STEPS` ("fts demo: tune", 3, 6) and
-    the optimisation's generations.
+    Parameters
+    ----------
+    out : path
+        The directory (it may exist; its parent must).
+    command : list of str, optional
+        The command recorded in the artefacts' provenance (default ``sys.argv``).
+    progress : callable, optional
+        ``progress(stage, done, total)`` (:mod:`fts_tool.progress`) follows the
+        :data:`DEMO_STEPS` ("fts demo: tune", 3, 6) and the optimisation's generations.
+    summary_to : path, optional
+        Also write the summary as JSON there ("-": standard output), in the same
+        transaction as the directory's files.
+
+    Returns
+    -------
+    DemoSummary
+
+    Raises
+    ------
+    InputError
+        ``out`` or ``summary_to`` cannot be written; checked before the work. Every output
+        is written at the end, so a failed run leaves the directory as it was.
     """
     from .._files import OutputSet
 
     outs = OutputSet()
-    root = outs.declare_dir(out, what="demo directory")
-    verify_dir = outs.declare_dir(root / "verify", what="demo plots directory")
+    root = outs.declare_dir(out, what="demo directory", names=DEMO_FILES)
+    verify_dir = outs.declare_dir(root / "verify", what="demo plots directory",
+                                  names=("report.md",), suffixes=(".png",))
+    summary_t = None if summary_to is None else outs.declare(summary_to, what="summary")
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     report = progress or (lambda stage, done, total: None)
@@ -223,9 +251,11 @@ def run_demo(out: str | os.PathLike[str], *, command: list[str] | None = None,
         d, base = (verify_dir, name.split("/", 1)[1]) if name.startswith("verify/") else \
             (root, name)
         outs.add_in(d, base, data)
+    summary.files = sorted(files)
+    if summary_t is not None:
+        outs.set(summary_t, json.dumps(asdict(summary), indent=2, default=str) + "\n")
     outs.commit()
     step("done")
-    summary.files = sorted(files)
     return summary
 
 

@@ -1,0 +1,63 @@
+"""The process entry point of the command line (the ``fts`` console script and
+``python -m fts_tool``), kept apart from :mod:`fts_tool.cli` so that it runs before the heavy
+imports do.
+
+Before anything else it
+
+- puts ``/dev/null`` on standard input, output or error if the process was started with one
+  of them closed (``2>&-``): the next file opened would otherwise take that descriptor, and a
+  library writing to "standard error" would write into an fts output. Python has already seen
+  them closed (``sys.stderr is None``), so fts still reports a closed standard output as one;
+- makes Ctrl-C and SIGTERM during the start-up (the imports, the parsing of the command line)
+  one line and the documented exit code (130, 143), not a traceback or a silent death.
+  Nothing has been written then, so the process just ends; the command's error boundary
+  takes the signals over while it works, where they unwind and clean up.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+
+__all__ = ["main", "startup_signal_handlers"]
+
+_EXIT = {signal.SIGINT: (130, b"fts: error: interrupted\n"),
+         signal.SIGTERM: (143, b"fts: error: terminated\n")}
+
+
+def _startup_signal(signum: int, frame: object) -> None:
+    code, line = _EXIT[signal.Signals(signum)]
+    try:
+        os.write(2, line)
+    except OSError:
+        pass
+    os._exit(code)
+
+
+def startup_signal_handlers() -> None:
+    """Install the start-up handlers of SIGINT and SIGTERM (see the module docstring)."""
+    for sig in _EXIT:
+        signal.signal(sig, _startup_signal)
+
+
+def _occupy_closed_standard_descriptors() -> None:
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            try:
+                null = os.open(os.devnull, os.O_RDWR)
+            except OSError:
+                return
+            if null != fd:  # the lowest free descriptor is the closed one
+                os.dup2(null, fd)
+                os.close(null)
+
+
+def main() -> None:
+    """Run the command line (console-script entry point)."""
+    startup_signal_handlers()
+    _occupy_closed_standard_descriptors()
+    from .cli import main as cli_main
+
+    cli_main()
