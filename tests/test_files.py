@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
 import stat
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -147,3 +150,199 @@ def test_demo_refuses_a_file_as_its_directory(tmp_path: Path):
     f.write_text("a file")
     r = run_fts("demo", "--out", str(f))
     assert r.code == 2 and one_line_error(r) and f.read_text() == "a file"
+
+
+# --- the third sweep (issue 25): several outputs as one transaction -------------------------
+
+def _names(d: Path) -> list[str]:
+    return sorted(p.name for p in d.iterdir())
+
+
+@contextmanager
+def _file_size_limit(n: int) -> Iterator[None]:
+    """``ulimit -f``: a write beyond ``n`` bytes fails with EFBIG (Python ignores SIGXFSZ)."""
+    import resource
+
+    old = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (n, old[1]))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, old)
+
+
+@pytest.mark.parametrize("failing", [1, 2, 3])
+def test_a_failed_write_leaves_no_temporary_file(tmp_path: Path, failing: int):
+    """The ``failing``-th of three outputs is too large for the file-size limit: the ones
+    before it were written to temporary files, which must all go."""
+    (tmp_path / "b.txt").write_bytes(b"old b")
+    outs = OutputSet()
+    for i, name in enumerate(("a.txt", "b.txt", "c.txt"), start=1):
+        outs.add(tmp_path / name, b"x" * (10 if i < failing else 5000))
+    with _file_size_limit(1000), pytest.raises(InputError, match="File too large"):
+        outs.commit()
+    assert _names(tmp_path) == ["b.txt"] and (tmp_path / "b.txt").read_bytes() == b"old b"
+
+
+def test_a_failed_rename_puts_back_what_was_renamed(tmp_path: Path, monkeypatch):
+    """The second rename fails: the first target gets its old file back (the same inode, so
+    the same bytes, mode and owner), a new one is removed, nothing else is left."""
+    old = tmp_path / "old.json"
+    old.write_text("old content")
+    os.chmod(old, 0o640)
+    inode = os.stat(old).st_ino
+    outs = OutputSet()
+    outs.add(old, "new content")
+    outs.add(tmp_path / "new.json", "new")
+    outs.add(tmp_path / "third.json", "third")
+    real_replace, calls = os.replace, []
+
+    def replace(src, dst):  # noqa: ANN001, ANN202
+        calls.append(dst)
+        if len(calls) == 3:
+            raise OSError(errno.EPERM, "Operation not permitted")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(InputError, match="cannot replace the output"):
+        outs.commit()
+    monkeypatch.undo()
+    assert _names(tmp_path) == ["old.json"]
+    assert old.read_text() == "old content" and os.stat(old).st_ino == inode
+    assert stat.S_IMODE(os.stat(old).st_mode) == 0o640
+
+
+def test_a_failed_standard_output_takes_the_renamed_files_back(tmp_path: Path, monkeypatch):
+    """Standard output is written after the renames (nothing can be taken back from it):
+    when it fails, the files are put back."""
+    (tmp_path / "a.json").write_text("old a")
+    outs = OutputSet()
+    outs.add(tmp_path / "a.json", "new a")
+    outs.add(tmp_path / "b.json", "new b")
+    outs.add("-", "on stdout")
+    written: list[str] = []
+
+    def broken(data: bytes) -> None:
+        # the files are in place when stdout is written (the old a.json kept beside)
+        written.append([n for n in _names(tmp_path) if not n.startswith(".")])
+        raise InputError("cannot write to standard output (Broken pipe)", where="stdout")
+
+    monkeypatch.setattr("fts_tool._files.write_stdout", broken)
+    with pytest.raises(InputError, match="Broken pipe"):
+        outs.commit()
+    assert written == [["a.json", "b.json"]]
+    assert _names(tmp_path) == ["a.json"] and (tmp_path / "a.json").read_text() == "old a"
+
+
+def test_ctrl_c_during_the_commit_undoes_it(tmp_path: Path, monkeypatch):
+    (tmp_path / "a.json").write_text("old a")
+    outs = OutputSet()
+    outs.add(tmp_path / "a.json", "new a")
+    outs.add("-", "x")
+
+    def interrupted(data: bytes) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("fts_tool._files.write_stdout", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        outs.commit()
+    assert _names(tmp_path) == ["a.json"] and (tmp_path / "a.json").read_text() == "old a"
+
+
+def test_old_content_is_copied_where_no_hard_link_can_be_made(tmp_path: Path, monkeypatch):
+    """A file system without hard links (or protected_hardlinks): the old content is kept as
+    a copy, and put back byte for byte when a later rename fails."""
+    (tmp_path / "a.json").write_bytes(b"old a\x00\xff")
+    outs = OutputSet()
+    outs.add(tmp_path / "a.json", "new a")
+    outs.add(tmp_path / "b.json", "new b")
+    real_replace, calls = os.replace, []
+
+    def no_link(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise OSError(errno.EPERM, "Operation not permitted")
+
+    def replace(src, dst):  # noqa: ANN001, ANN202
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(errno.EIO, "Input/output error")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "link", no_link)
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(InputError, match="Input/output error"):
+        outs.commit()
+    monkeypatch.undo()
+    assert _names(tmp_path) == ["a.json"] and (tmp_path / "a.json").read_bytes() == \
+        b"old a\x00\xff"
+
+
+def test_a_fifo_without_a_reader_fails_before_standard_output(tmp_path: Path, monkeypatch):
+    os.mkfifo(tmp_path / "pipe")
+    outs = OutputSet()
+    outs.add("-", "json")
+    outs.add(tmp_path / "pipe", "header")
+    outs.add(tmp_path / "a.json", "a")
+    written: list[bytes] = []
+    monkeypatch.setattr("fts_tool._files.write_stdout", written.append)
+    with pytest.raises(InputError, match="FIFO with no reader"):
+        outs.commit()
+    assert written == [] and _names(tmp_path) == ["pipe"]
+
+
+def test_one_standard_output_per_run():
+    outs = OutputSet()
+    outs.declare("-", what="artefact")
+    with pytest.raises(InputError, match="standard output is already the artefact"):
+        outs.declare("-", what="C header")
+
+
+@pytest.mark.parametrize("given, message", [
+    ("out.json/", "directory path"), ("out.json/.", "directory path"),
+    ("out.json/..", "directory path"), ("newdir/", "directory path"),
+    ("nosuchdir/../c.json", "directory does not exist"),
+    ("afile/x.json", "not a directory"), ("", "empty string"), ("a\0b", "NUL"),
+])
+def test_paths_are_checked_as_the_os_reads_them(tmp_path: Path, given: str, message: str,
+                                                monkeypatch):
+    """``os.path.realpath`` would make each of these a writable file name; the OS would not
+    (or would read another file)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("a file")
+    with pytest.raises(InputError, match=message):
+        resolve_target(given)
+    assert _names(tmp_path) == ["afile"]
+
+
+def test_a_symlink_loop_as_a_directory_is_refused(tmp_path: Path):
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    with pytest.raises(InputError, match="symbolic links"):
+        OutputSet().declare_dir(tmp_path / "loop", what="plots directory")
+    with pytest.raises(InputError, match="symbolic links"):
+        resolve_target(tmp_path / "loop" / "x.png")
+
+
+@pytest.mark.parametrize("first", ["file", "directory"])
+def test_an_output_the_directory_would_overwrite_is_refused(tmp_path: Path, first: str):
+    """Whichever is declared first: ``-o pl/report.md --plots pl`` would lose the report."""
+    pl = tmp_path / "pl"
+    pl.mkdir()
+    outs = OutputSet()
+
+    def directory() -> None:
+        outs.declare_dir(pl, what="plots directory", names=("report.md",),
+                         suffixes=(".png",))
+
+    if first == "directory":
+        directory()
+        with pytest.raises(InputError, match="a file the plots directory receives"):
+            outs.declare(pl / "report.md", what="artefact")
+        outs.declare(pl / "report.json", what="artefact")  # a name it does not take
+        with pytest.raises(InputError, match="a file the plots directory receives"):
+            outs.declare(pl / "Figure.PNG", what="JUnit report")
+        new = outs.declare_dir(tmp_path / "new", what="plots directory")  # made at commit
+        with pytest.raises(InputError, match="a file the plots directory receives"):
+            outs.declare(new, what="C header")  # the directory itself
+    else:
+        outs.declare(pl / "report.md", what="artefact")
+        with pytest.raises(InputError, match="the artefact is a file the plots directory"):
+            directory()

@@ -20,6 +20,7 @@ from ..conftest import FTS_PLANT, IFF_PLANT, one_line_error, run_fts
 
 Build = Callable[[Path], list[str]]
 CASES: list[tuple[str, Build, int]] = []
+EXPECT: dict[str, str] = {}  # a case-name prefix -> what its error line must contain
 OLD = b"old artefact\n"
 IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
@@ -727,6 +728,145 @@ CASES += [
 ]
 
 
+# --- the third hostile sweep (issue 25) ------------------------------------------------------
+
+def _lp(d: Path, *extra: str) -> list[str]:
+    """The cheapest tune, for cases about its outputs."""
+    return ["tune", plant(d), *LP, "-q", *extra]
+
+
+def _ghost(d: Path, rel: str) -> str:
+    """``rel`` under ``d`` as the user typed it (kept as a string: a Path would normalise
+    a trailing '/' or '/.' away, which is what these cases are about)."""
+    return f"{d}/{rel}"
+
+
+# paths the OS reads otherwise than their normalised form
+many("tune -o (sweep 3)", [["out.json/"], ["out.json/."], ["out.json/.."], ["newdir/"],
+                           ["nosuchdir/../c.json"], ["plant.json/"], ["plant.json/x.json"]],
+     lambda d, e: _lp(d, "-o", _ghost(d, e[0])))
+many("tune outputs (sweep 3)", [["--plot", "n.png/"], ["--export-c", "c.h/."],
+                                ["--plot", "nosuchdir/../n.png"]],
+     lambda d, e: _lp(d, "-o", out(d), e[0], _ghost(d, e[1])))
+CASES += [
+    ("tune -o ''", lambda d: _lp(d, "-o", ""), 2),
+    ("tune --output=", lambda d: _lp(d, "--output="), 2),
+    ("tune --export-c ''", lambda d: _lp(d, "-o", out(d), "--export-c", ""), 2),
+    ("tune its plant as plant.json/", lambda d: ["tune", plant(d) + "/", *LP, "-o", out(d)], 2),
+    ("verify --junit j.xml/", lambda d: _verify(d, "--junit", _ghost(d, "j.xml/")), 2),
+    ("identify -o p.json/.", lambda d: ["identify", sweep(d), "-o", _ghost(d, "p.json/.")], 2),
+    ("optimize --plant-out p.json/", lambda d: _opt(d, None, "--plant-out",
+                                                    _ghost(d, "p.json/")), 2),
+]
+
+
+@case("verify --plots a symlink loop")
+def _(d: Path) -> list[str]:
+    (d / "loop").symlink_to(d / "loop")
+    return _verify(d, "--plots", str(d / "loop"))
+
+
+@case("optimize --plot-fe a symlink loop")
+def _(d: Path) -> list[str]:
+    (d / "loop").symlink_to(d / "loop")
+    return _opt(d, None, "--plot-fe", str(d / "loop"))
+
+
+@case("tune -o a dangling symlink into a missing directory")
+def _(d: Path) -> list[str]:
+    (d / "link.json").symlink_to(d / "missing" / "c.json")
+    return _lp(d, "-o", str(d / "link.json"))
+
+
+# outputs the --plots directory would overwrite (it may exist already or be made)
+def _plots_clash(d: Path, plots: str, *extra: str, made: bool = True) -> list[str]:
+    if made:
+        (d / plots).mkdir()
+    return _verify(d, "--plots", str(d / plots), *[
+        str(d / x) if x.split("/")[0] == plots else x for x in extra])
+
+
+many("verify into its --plots (sweep 3)", [
+    ["-o", "pl/report.md"], ["--junit", "pl/report.html"], ["--junit", "pl/loop_bode.png"],
+    ["--plot-format", "svg", "--junit", "pl/nyquist.svg"], ["-o", "pl/anything.png"]],
+    lambda d, e: _plots_clash(d, "pl", *e))
+CASES += [
+    ("verify --plots and -o the same new name",
+     lambda d: _plots_clash(d, "pl", "-o", "pl", made=False), 2),
+    ("optimize -o inside --plot-fe", lambda d: (d / "fe").mkdir() or _opt(
+        d, None, "--plot-fe", str(d / "fe"), "--plot-mode", str(d / "fe" / "mesh.png")), 2),
+]
+
+# one standard output per run
+many("tune two outputs to stdout", [["-o", "-", "--export-c", "-"], ["-o", "-", "--plot", "-"],
+                                    ["--json", "--plot", "-"], ["--json", "--export-c", "-"]],
+     lambda d, e: _lp(d, *e))
+many("verify two outputs to stdout", [["-o", "-", "--junit", "-"], ["--json", "--junit", "-"]],
+     lambda d, e: _verify(d, *e))
+CASES += [
+    ("identify -o - --plot -", lambda d: ["identify", sweep(d), "-o", "-", "--plot", "-"], 2),
+    ("optimize -o - --plant-out -", lambda d: _opt(d, None, "-o", "-", "--plant-out", "-"), 2),
+]
+
+
+# a FIFO without a reader beside standard output: nothing reaches stdout
+@case("tune -o - --export-c a FIFO without a reader")
+def _(d: Path) -> list[str]:
+    return _lp(d, "-o", "-", "--export-c", fifo(d))
+
+
+@case("verify --json --junit a FIFO without a reader")
+def _(d: Path) -> list[str]:
+    return _verify(d, "--json", "--junit", fifo(d))
+
+
+# CSV lines beyond the 64 KiB bound, wherever they are
+def _long_line_csv(d: Path, where: str) -> str:
+    rows = [f"{i / 1e4},{np.sin(i / 5)},{np.sin(i / 5) * 1e-6}" for i in range(400)]
+    if where == "header":
+        text = "t,u,y," + ",".join(f"c{i}" for i in range(12000)) + "\n" + "\n".join(
+            r + ",0" * 12000 for r in rows) + "\n"
+    else:  # one long data line in the middle, well inside the first block
+        rows[200] = f"0.02,1,{'0' * 100 * 1024}"
+        text = "t,u,y\n" + "\n".join(rows) + ("\n" if where == "data" else "")
+    return raw(d, "long.csv", text)
+
+
+many("identify a CSV with a long line", [["header"], ["data"], ["last data, no newline"]],
+     lambda d, e: ["identify", _long_line_csv(d, e[0]), "-o", out(d)])
+
+# what the third sweep's errors must say (the cases' names begin with these)
+EXPECT.update({
+    "tune -o (sweep 3) out.json/": "found a directory path",
+    "tune -o (sweep 3) newdir/": "found a directory path",
+    "tune -o (sweep 3) nosuchdir/../c.json": "directory does not exist",
+    "tune -o (sweep 3) plant.json/x.json": "not a directory",
+    "tune outputs (sweep 3) --plot n.png/": "found a directory path",
+    "tune outputs (sweep 3) --export-c c.h/.": "found a directory path",
+    "tune outputs (sweep 3) --plot nosuchdir": "directory does not exist",
+    "tune -o ''": "-o: expected a value, found an empty string",
+    "tune --output=": "--output: expected a value, found an empty string",
+    "tune --export-c ''": "--export-c: expected a value, found an empty string",
+    "tune its plant as plant.json/": "found a directory path",
+    "verify --junit j.xml/": "found a directory path",
+    "identify -o p.json/.": "found a directory path",
+    "optimize --plant-out p.json/": "found a directory path",
+    "verify --plots a symlink loop": "symbolic links",
+    "optimize --plot-fe a symlink loop": "symbolic links",
+    "tune -o a dangling symlink": "directory does not exist",
+    "verify into its --plots": "a file the plots directory receives",
+    "verify --plots and -o the same new name": "the plots directory is also the artefact",
+    "optimize -o inside --plot-fe": "a file the FE plots directory receives",
+    "tune two outputs to stdout": "standard output is already the",
+    "verify two outputs to stdout": "standard output is already the",
+    "identify -o - --plot -": "standard output is already the",
+    "optimize -o - --plant-out -": "standard output is already the",
+    "tune -o - --export-c a FIFO": "a FIFO with no reader",
+    "verify --json --junit a FIFO": "a FIFO with no reader",
+    "identify a CSV with a long line": "at most 65536 bytes",
+})
+
+
 @pytest.mark.parametrize("cmd", [["schema", "controller"], ["excite", "-o", "-", "-q"]])
 def test_closed_stdout_is_one_line(cmd, tmp_path: Path):
     """Started with standard output closed (``>&-``): one line, exit 2 (was an internal
@@ -771,6 +911,10 @@ def test_hostile_input(name: str, build: Build, code: int, tmp_path: Path):
     r = run_fts(*args)
     assert r.code == code, (args, r.code, r.stderr)
     assert one_line_error(r), r.stderr
+    assert r.stdout == ""  # a failed run gives standard output nothing
+    for prefix, text in EXPECT.items():
+        if name.startswith(prefix):
+            assert text in r.stderr, r.stderr
     assert target.read_bytes() == OLD
     after = sorted(p.name for p in tmp_path.iterdir())
     assert after == before, set(after) ^ set(before)
