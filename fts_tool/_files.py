@@ -125,7 +125,8 @@ def _os_stat(path: str, what: str, where: str) -> os.stat_result | None:
         raise InputError(f"cannot use it as the {what} ({err.strerror})", where=where) from None
 
 
-def _check_name(given: str, what: str, *, directory: bool = False) -> None:
+def _check_name(given: str, what: str, *, directory: bool = False,
+                parent_made: bool = False) -> None:
     """A path the OS would refuse or read as something else is refused as given, before any
     normalisation hides it (``out.json/`` names a directory; ``nosuchdir/../c.json`` does
     not exist for the OS although it normalises to ``c.json``)."""
@@ -140,6 +141,8 @@ def _check_name(given: str, what: str, *, directory: bool = False) -> None:
         ending = "'/'" if not tail else repr(tail)
         raise InputError(f"expected a file name for the {what}, found a directory path (it "
                          f"ends in {ending})", where=given)
+    if parent_made:  # a directory this run creates
+        return
     parent = os.path.dirname(given.rstrip("/")) or ("/" if given.startswith("/") else ".")
     st = _os_stat(parent, what, given)
     if st is None:
@@ -501,8 +504,8 @@ class OutputSet:
         files it may receive: another output of the run with one of them is refused now,
         before the work (it would be overwritten by the directory's file)."""
         given = os.fspath(path)
-        _check_name(given, what, directory=True)
         real = Path(os.path.realpath(given))
+        _check_name(given, what, directory=True, parent_made=real.parent in self._dirs)
         st = _os_stat(str(real), what, given)
         if st is not None:
             if not stat.S_ISDIR(st.st_mode):
