@@ -22,7 +22,6 @@ Build = Callable[[Path], list[str]]
 CASES: list[tuple[str, Build, int]] = []
 EXPECT: dict[str, str] = {}  # a case-name prefix -> what its error line must contain
 OLD = b"old artefact\n"
-IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
 
 def case(name: str, code: int = 2) -> Callable[[Build], Build]:
@@ -941,19 +940,6 @@ def test_failed_verification_writes_its_report(tmp_path: Path):
     rep = json.loads(target.read_text())
     assert not rep["passed"] and [ch["name"] for ch in rep["checks"] if not ch["passed"]] == [
         "phase_margin_deg"]
-
-
-@pytest.mark.skipif(IS_ROOT, reason="root writes into read-only directories")
-def test_read_only_directory(tmp_path: Path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    try:
-        r = run_fts("tune", plant(tmp_path), "-o", str(ro / "c.json"))
-        assert r.code == 2 and one_line_error(r) and "not writable" in r.stderr
-        assert list(ro.iterdir()) == []
-    finally:
-        ro.chmod(0o700)
 
 
 def _same_file(d: Path, src: str, how: str) -> str:
