@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 
 __all__ = ["main", "startup_signal_handlers"]
 
@@ -60,4 +61,18 @@ def main() -> None:
     _occupy_closed_standard_descriptors()
     from .cli import main as cli_main
 
-    cli_main()
+    try:
+        cli_main()
+    except SystemExit as done:
+        if done.code in (130, 143):
+            # interrupted or terminated: everything is cleaned up, the line printed. Python
+            # would end the process by SIGINT instead of exit 130 if a KeyboardInterrupt
+            # ever crossed code run by PyRun_* (a C extension's), even one caught later
+            for stream in (sys.stdout, sys.stderr):
+                try:
+                    if stream is not None:
+                        stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(int(done.code))
+        raise

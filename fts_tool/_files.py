@@ -44,6 +44,7 @@ from .errors import InputError
 
 __all__ = ["OutputSet", "Target", "resolve_target", "write_atomic", "write_stdout",
            "check_input_file", "read_input_bytes", "inputs_guarded", "note_inputs",
+           "commits_watched", "committed",
            "MAX_INPUT_BYTES", "STDOUT"]
 
 STDOUT = "-"
@@ -54,6 +55,35 @@ Payload = str | bytes | Callable[[], str | bytes]
 # The files one command has read, by (device, inode), while :func:`inputs_guarded` is active
 # (a CLI run): an output that is one of them would replace the run's own input.
 _INPUTS: ContextVar[dict[tuple[int, int], str] | None] = ContextVar("fts_inputs", default=None)
+
+
+@dataclass
+class _Watch:
+    done: bool = False
+    veto: Callable[[], None] | None = None
+
+
+# set while :func:`commits_watched` is active (a CLI run)
+_COMMITTED: ContextVar[_Watch | None] = ContextVar("fts_committed", default=None)
+
+
+@contextmanager
+def commits_watched(veto: Callable[[], None] | None = None) -> Iterator[None]:
+    """Until the block ends, note when an :class:`OutputSet` has committed (:func:`committed`;
+    the CLI counts a run whose outputs are written as done), and call ``veto`` before each
+    commit touches the disk: an exception it raises stops the commit with nothing written."""
+    token = _COMMITTED.set(_Watch(veto=veto))
+    try:
+        yield
+    finally:
+        _COMMITTED.reset(token)
+
+
+def committed() -> bool:
+    """Whether an :class:`OutputSet` has committed inside the active :func:`commits_watched`
+    block."""
+    watch = _COMMITTED.get()
+    return watch is not None and watch.done
 
 
 @contextmanager
@@ -594,6 +624,9 @@ class OutputSet:
         for target, payload in self._items:
             data = payload() if callable(payload) else payload
             produced.append((target, data.encode("utf-8") if isinstance(data, str) else data))
+        watch = _COMMITTED.get()
+        if watch is not None and watch.veto is not None:
+            watch.veto()
         step = _Commit()
         try:
             step.open_specials(produced)
@@ -604,7 +637,10 @@ class OutputSet:
         except BaseException:
             step.undo()
             raise
-        step.finish()
+        with _signals_held():  # written: from here on the run's outputs are final
+            step.finish()
+            if watch is not None:
+                watch.done = True
         self._items.clear()
         self._dirs.clear()
 

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, NoReturn, TypeVar
 
 import typer
 from typer.models import ArgumentInfo, OptionInfo
@@ -129,8 +129,37 @@ def _flag_names(fn: Callable[..., Any]) -> tuple[dict[str, str], list[str]]:
     return flags, args
 
 
+# the signal that stopped the running command, if one did: a library may catch the
+# KeyboardInterrupt or Terminated raised inside it and raise its own error instead (pydantic
+# turns one raised while it builds a validator into a SchemaError), which is still that signal
+_STOPPED_BY: list[int] = []
+
+
+def committed_run() -> bool:
+    """Whether the running command has written its outputs
+    (:func:`fts_tool._files.commits_watched`)."""
+    from .._files import committed
+
+    return committed()
+
+
+def _stop(signum: int) -> bool:
+    """Whether the signal stops the command: not once its outputs are written (the run is
+    done, and its summary and exit code are still its own)."""
+    if committed_run():
+        return False
+    _STOPPED_BY.append(signum)
+    return True
+
+
 def _on_sigterm(signum: int, frame: Any) -> None:
-    raise Terminated()
+    if _stop(signal.SIGTERM):
+        raise Terminated()
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    if _stop(signal.SIGINT):
+        raise KeyboardInterrupt
 
 
 @contextmanager
@@ -144,12 +173,42 @@ def _signals() -> Iterator[None]:
         yield
         return
     if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-        previous[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_sigint)
+    hook = sys.unraisablehook
+    sys.unraisablehook = functools.partial(_unraisable, hook)
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def _unraisable(previous: Callable[[Any], Any], unraisable: Any) -> None:
+    """KeyboardInterrupt or :class:`Terminated` raised where it cannot propagate (in code
+    called from a C or Cython function that ignores exceptions, as scipy's Sobol
+    initialisation does) would be printed and lost: it is raised again, silently, at the
+    next Python function call (a one-shot trace function), and at the latest the outputs are
+    not committed (:func:`_veto`). Anything else goes to the previous hook."""
+    exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt | Terminated):
+        if not committed_run():
+            _STOPPED_BY.append(signal.SIGINT if isinstance(exc, KeyboardInterrupt)
+                               else signal.SIGTERM)
+            sys.settrace(_resurface)
+        return
+    previous(unraisable)
+
+
+def _resurface(frame: Any, event: str, arg: Any) -> None:
+    sys.settrace(None)
+    _veto()
+
+
+def _veto() -> None:
+    """Raise the exception of a signal that stopped the command (before its commit)."""
+    if _STOPPED_BY:
+        raise Terminated() if _STOPPED_BY[0] == signal.SIGTERM else KeyboardInterrupt
 
 
 def boundary(fn: F) -> F:
@@ -187,12 +246,13 @@ def boundary(fn: F) -> F:
 def _guarded(fn: Callable[..., Any], args: Any, kwargs: dict[str, Any], names: dict[str, str],
              given: list[str]) -> Any:
     """The body of :func:`boundary`'s wrapper."""
-    from .._files import inputs_guarded, note_inputs
-    from ..errors import FtsError
+    from .._files import commits_watched, inputs_guarded, note_inputs
 
     caught: list[warnings.WarningMessage] = []
+    _STOPPED_BY.clear()
     try:
-        with _signals(), inputs_guarded(), warnings.catch_warnings(record=True) as caught:
+        with commits_watched(veto=_veto), _signals(), inputs_guarded(), \
+                warnings.catch_warnings(record=True) as caught:
             note_inputs(given)
             warnings.simplefilter("default")
             rv = fn(*args, **kwargs)
@@ -200,25 +260,35 @@ def _guarded(fn: Callable[..., Any], args: Any, kwargs: dict[str, Any], names: d
         if done.exit_code == EXIT_FAILED:  # the run finished: its warnings still count
             _warnings_shown(caught, kwargs)
         raise
-    except FtsError as err:
-        error_line(err.render(names))
-        raise typer.Exit(err.exit_code) from None
     except KeyboardInterrupt:
         error_line("interrupted")
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except Terminated:
         error_line("terminated")
         raise typer.Exit(EXIT_TERMINATED) from None
-    except MemoryError:
-        error_line("out of memory: the input or an option asks for more than this "
-                   "machine has")
-        raise typer.Exit(EXIT_ERROR) from None
-    except Exception as err:  # an fts bug: still one line, never exit 1
-        text = str(err).splitlines()[0] if str(err) else ""
-        error_line(f"internal error: {type(err).__name__}: {text[:300]} (please report)")
-        raise typer.Exit(EXIT_ERROR) from None
+    except Exception as err:
+        if _STOPPED_BY:  # the signal, whatever a library made of it
+            term = _STOPPED_BY[0] == signal.SIGTERM
+            error_line("terminated" if term else "interrupted")
+            raise typer.Exit(EXIT_TERMINATED if term else EXIT_INTERRUPTED) from None
+        _failed(err, names)
     _warnings_shown(caught, kwargs)
     return rv
+
+
+def _failed(err: Exception, names: dict[str, str]) -> NoReturn:
+    """The one line and the exit code of a command that raised ``err``."""
+    from ..errors import FtsError
+
+    if isinstance(err, FtsError):
+        error_line(err.render(names))
+        raise typer.Exit(err.exit_code) from None
+    if isinstance(err, MemoryError):
+        error_line("out of memory: the input or an option asks for more than this machine has")
+        raise typer.Exit(EXIT_ERROR) from None
+    text = str(err).splitlines()[0] if str(err) else ""  # an fts bug: one line, never exit 1
+    error_line(f"internal error: {type(err).__name__}: {text[:300]} (please report)")
+    raise typer.Exit(EXIT_ERROR) from None
 
 
 def _warnings_shown(caught: list[warnings.WarningMessage], kwargs: dict[str, Any]) -> None:
