@@ -76,3 +76,9 @@ def main() -> None:
                     pass
             os._exit(int(done.code))
         raise
+    finally:
+        # the run is over (its outputs written or not): a signal now could only kill the
+        # interpreter's finalisation, which puts back the default handlers (not an ignored
+        # one), without a word and with the signal's status for the run's own exit code
+        for sig in _EXIT:
+            signal.signal(sig, signal.SIG_IGN)
