@@ -184,6 +184,19 @@ def test_a_failed_write_leaves_no_temporary_file(tmp_path: Path, failing: int):
     assert _names(tmp_path) == ["b.txt"] and (tmp_path / "b.txt").read_bytes() == b"old b"
 
 
+def _replace_fails(monkeypatch: pytest.MonkeyPatch, nth: int, code: int) -> None:
+    """``os.replace`` fails with ``code`` at its ``nth`` call."""
+    real_replace, calls = os.replace, []
+
+    def replace(src, dst):  # noqa: ANN001, ANN202
+        calls.append(dst)
+        if len(calls) == nth:
+            raise OSError(code, os.strerror(code))
+        real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+
+
 def test_a_failed_rename_puts_back_what_was_renamed(tmp_path: Path, monkeypatch):
     """The second rename fails: the first target gets its old file back (the same inode, so
     the same bytes, mode and owner), a new one is removed, nothing else is left."""
@@ -195,15 +208,7 @@ def test_a_failed_rename_puts_back_what_was_renamed(tmp_path: Path, monkeypatch)
     outs.add(old, "new content")
     outs.add(tmp_path / "new.json", "new")
     outs.add(tmp_path / "third.json", "third")
-    real_replace, calls = os.replace, []
-
-    def replace(src, dst):  # noqa: ANN001, ANN202
-        calls.append(dst)
-        if len(calls) == 3:
-            raise OSError(errno.EPERM, "Operation not permitted")
-        real_replace(src, dst)
-
-    monkeypatch.setattr(os, "replace", replace)
+    _replace_fails(monkeypatch, 3, errno.EPERM)
     with pytest.raises(InputError, match="cannot replace the output"):
         outs.commit()
     monkeypatch.undo()
@@ -256,19 +261,12 @@ def test_old_content_is_copied_where_no_hard_link_can_be_made(tmp_path: Path, mo
     outs = OutputSet()
     outs.add(tmp_path / "a.json", "new a")
     outs.add(tmp_path / "b.json", "new b")
-    real_replace, calls = os.replace, []
 
     def no_link(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
         raise OSError(errno.EPERM, "Operation not permitted")
 
-    def replace(src, dst):  # noqa: ANN001, ANN202
-        calls.append(dst)
-        if len(calls) == 2:
-            raise OSError(errno.EIO, "Input/output error")
-        real_replace(src, dst)
-
     monkeypatch.setattr(os, "link", no_link)
-    monkeypatch.setattr(os, "replace", replace)
+    _replace_fails(monkeypatch, 2, errno.EIO)
     with pytest.raises(InputError, match="Input/output error"):
         outs.commit()
     monkeypatch.undo()

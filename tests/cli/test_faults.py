@@ -92,14 +92,9 @@ def _sweep_files(d: Path) -> None:
     from fts_tool.artefacts import dumps_artefact, parse_artefact
     from fts_tool.tuning.pid import tune_pid
 
-    from ..conftest import run_fts
+    from .test_reproducible import chirp_sweep
 
-    write_json(d / "plant.json", FTS_PLANT)
-    for args in (["excite", "--kind", "chirp", "--f-start", "20", "--f-stop", "5000",
-                  "--duration", "0.2", "-o", "exc.csv", "-q"],
-                 ["simulate", "plant.json", "exc.csv", "--noise", "0.5%", "-o", "sweep.csv",
-                  "-q"]):
-        assert run_fts(*args, cwd=d).code == 0
+    chirp_sweep(d)
     c = tune_pid(parse_artefact(FTS_PLANT, "plant"), grid_points=800, dob_cutoff_hz=None,
                  ff_cutoff_hz=None)
     (d / "controller.json").write_text(dumps_artefact(c.artefact))

@@ -53,12 +53,12 @@ def _clock(step_s: float) -> Iterator[None]:
         time.perf_counter, time.monotonic, time.time = saved
 
 
-def _sweep(d: Path) -> None:
-    """A short noisy chirp through the FTS paper's plant (sweep.csv in ``d``)."""
-    write_json(d / "truth.json", FTS_PLANT)
+def chirp_sweep(d: Path) -> None:
+    """A short noisy chirp through the FTS paper's plant (plant.json and sweep.csv in ``d``)."""
+    write_json(d / "plant.json", FTS_PLANT)
     for args in (["excite", "--kind", "chirp", "--f-start", "20", "--f-stop", "5000",
                   "--duration", "0.2", "-o", "exc.csv", "-q"],
-                 ["simulate", "truth.json", "exc.csv", "--noise", "0.5%", "-o", "sweep.csv",
+                 ["simulate", "plant.json", "exc.csv", "--noise", "0.5%", "-o", "sweep.csv",
                   "-q"]):
         r = run_fts(*args, cwd=d)
         assert r.code == 0, r.stderr
@@ -87,7 +87,7 @@ QUICK: list[tuple[str, Callable[[Path], None], list[str]]] = [
                       "--no-dob", "--no-ff", "-q", "-o", "out.json"]),
     ("optimize", lambda d: None, ["optimize", "--maxiter", "6", "--popsize", "6", "--seed",
                                   "5", "-q", "-o", "out.json"]),
-    ("identify --order auto", _sweep, ["identify", "sweep.csv", "--fmin", "20", "--fmax",
+    ("identify --order auto", chirp_sweep, ["identify", "sweep.csv", "--fmin", "20", "--fmax",
                                        "5000", "--model", "rational", "--order", "auto",
                                        "--max-order", "8", "-q", "-o", "out.json"]),
 ]
@@ -152,7 +152,7 @@ LOADED: list[tuple[str, Callable[[Path], None], list[str]]] = [
                       "--computation-delay-samples", "1", "-q", "-o", "out.json"]),
     ("optimize --workers 2", lambda d: None, ["optimize", "--maxiter", "20", "--seed", "3",
                                               "--workers", "2", "-q", "-o", "out.json"]),
-    ("identify --order auto", _sweep, ["identify", "sweep.csv", "--fmin", "20", "--fmax",
+    ("identify --order auto", chirp_sweep, ["identify", "sweep.csv", "--fmin", "20", "--fmax",
                                        "5000", "--model", "rational", "--order", "auto",
                                        "-q", "-o", "out.json"]),
     ("verify --monte-carlo", _loop, ["verify", "plant.json", "controller.json",
