@@ -136,6 +136,11 @@ class Target:
     kind: str
 
 
+def _reason(err: OSError) -> str:
+    """The system's words for an OSError (an OSError raised without an errno has none)."""
+    return err.strerror or str(err) or type(err).__name__
+
+
 def _umask_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -152,7 +157,7 @@ def _os_stat(path: str, what: str, where: str) -> os.stat_result | None:
         raise InputError(f"cannot use it as the {what}: a file on its path is not a directory",
                          where=where) from None
     except OSError as err:
-        raise InputError(f"cannot use it as the {what} ({err.strerror})", where=where) from None
+        raise InputError(f"cannot use it as the {what} ({_reason(err)})", where=where) from None
 
 
 def _check_name(given: str, what: str, *, directory: bool = False,
@@ -252,7 +257,7 @@ def _open_special(target: Target) -> int:
         # O_NONBLOCK: a FIFO without a reader fails at once (ENXIO) instead of hanging
         fd = os.open(target.path, os.O_WRONLY | os.O_NONBLOCK)
     except OSError as err:
-        reason = "a FIFO with no reader" if err.errno == errno.ENXIO else err.strerror
+        reason = "a FIFO with no reader" if err.errno == errno.ENXIO else _reason(err)
         raise InputError(f"cannot write the output ({reason})", where=target.given) from None
     try:
         os.set_blocking(fd, True)
@@ -266,7 +271,7 @@ def _write_special(target: Target, fd: int, data: bytes) -> None:
     try:
         _write_fd(fd, data)
     except OSError as err:
-        raise InputError(f"cannot write the output ({err.strerror})",
+        raise InputError(f"cannot write the output ({_reason(err)})",
                          where=target.given) from None
 
 
@@ -301,7 +306,7 @@ def write_stdout(data: bytes) -> None:
                 os.close(null)
             except (OSError, ValueError):
                 pass
-        raise InputError(f"cannot write to standard output ({err.strerror})",
+        raise InputError(f"cannot write to standard output ({_reason(err)})",
                          where="stdout") from None
 
 
@@ -399,7 +404,7 @@ class _Commit:
                 try:
                     d.mkdir()
                 except OSError as err:
-                    raise InputError(f"cannot create the directory ({err.strerror})",
+                    raise InputError(f"cannot create the directory ({_reason(err)})",
                                      where=str(d)) from None
                 self.created.append(d)
 
@@ -409,7 +414,7 @@ class _Commit:
                 try:
                     self.temps.append((_temp_for(target, data), target))
                 except OSError as err:
-                    raise InputError(f"cannot write the output ({err.strerror})",
+                    raise InputError(f"cannot write the output ({_reason(err)})",
                                      where=target.given) from None
 
     def rename(self) -> None:
@@ -427,7 +432,7 @@ class _Commit:
                 try:
                     os.replace(tmp, target.path)
                 except OSError as err:
-                    raise InputError(f"cannot replace the output ({err.strerror})",
+                    raise InputError(f"cannot replace the output ({_reason(err)})",
                                      where=target.given) from None
                 self.renamed.append(_Renamed(target.path, self.kept.pop(str(target.path)),
                                              (st.st_dev, st.st_ino)))
@@ -661,7 +666,7 @@ def check_input_file(path: str | os.PathLike[str], *, max_bytes: int = MAX_INPUT
     except FileNotFoundError:
         raise InputError("file not found", where=where) from None
     except OSError as err:
-        raise InputError(f"cannot read file ({err.strerror})", where=where) from None
+        raise InputError(f"cannot read file ({_reason(err)})", where=where) from None
     if stat.S_ISDIR(st.st_mode):
         raise InputError("expected a file, found a directory", where=where)
     if not stat.S_ISREG(st.st_mode):
@@ -684,7 +689,7 @@ def read_input_bytes(path: str | os.PathLike[str], *, max_bytes: int = MAX_INPUT
         with open(path, "rb") as fh:
             data = fh.read(max_bytes + 1)
     except OSError as err:
-        raise InputError(f"cannot read file ({err.strerror})", where=os.fspath(path)) from None
+        raise InputError(f"cannot read file ({_reason(err)})", where=os.fspath(path)) from None
     if len(data) > max_bytes:
         raise InputError(f"the file grew beyond {max_bytes} bytes while read",
                          where=os.fspath(path))

@@ -141,7 +141,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path: Path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr("fts_tool._files.os.replace", fail_replace)
-    with pytest.raises(OSError):
+    with pytest.raises(InputError, match="disk full"):  # the one-line error, naming the file
         write_atomic(target, "new")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]
