@@ -107,10 +107,23 @@ def _fts(*args: str, cwd: Path, env: dict[str, str] | None = None,
                           preexec_fn=child, timeout=300, **kw)  # type: ignore[call-overload]
 
 
-def test_matplotlib_environment_neither_breaks_nor_clutters_a_run(tmp_path: Path):
+def test_an_invalid_matplotlib_backend_does_not_matter(tmp_path: Path):
+    """fts draws without pyplot: ``MPLBACKEND=bogus`` made the import fail (an internal
+    error). A fresh interpreter, since matplotlib reads it once, at its import; the whole
+    command is the slow test below."""
+    code = ("from fts_tool.plots import figure_bytes, new_figure; import sys; "
+            "sys.stdout.buffer.write(figure_bytes(new_figure(figsize=(1, 1)))[:4])")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120,
+                       env={**os.environ, "MPLBACKEND": "bogus"}, cwd=tmp_path)
+    assert r.returncode == 0 and r.stderr == b"", r.stderr
+    assert r.stdout == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_an_unwritable_matplotlib_home_neither_breaks_nor_clutters_a_run(tmp_path: Path):
     """No HOME or config directory to write (a file where a directory should be: refused to
-    root too) and an invalid backend: the figure is written, ``-q`` prints nothing, the
-    summary has no matplotlib line."""
+    root too) and an invalid backend: the figure is written, ``-q`` prints nothing (matplotlib
+    builds its font cache anew: seconds)."""
     write_json(tmp_path / "plant.json", FTS_PLANT)
     (tmp_path / "home").write_text("not a directory")
     env = {"HOME": str(tmp_path / "home"), "MPLCONFIGDIR": str(tmp_path / "home" / "mpl"),
