@@ -268,6 +268,17 @@ def _supported(fits: list[RationalFit], d: _Lines, v: _Lines, df: float
     return out, notes
 
 
+def _sets(train: _Lines, validation: tuple[NDArray[np.float64], NDArray[np.complex128]] | None
+          ) -> tuple[_Lines, _Lines, str]:
+    """The fitting and the held-out lines, and what they are."""
+    if validation is not None:
+        f, h = validation
+        return train, _Lines(f, np.asarray(h).reshape(f.size, -1),
+                             np.ones((f.size, train.H.shape[1]))), "the validation data"
+    return (train.take(slice(0, None, 2)), train.take(slice(1, None, 2)),
+            "the odd lines (model fitted on the even ones)")
+
+
 def fit_common_poles(f: NDArray[np.float64], H: NDArray[np.complex128],
                      W: NDArray[np.float64] | None = None, *, n_poles: int | None = None,
                      estimate_delay: bool = True, max_poles: int = 60,
@@ -308,13 +319,7 @@ def fit_common_poles(f: NDArray[np.float64], H: NDArray[np.complex128],
     W = np.column_stack([noise_weights(H[:, j]) for j in range(H.shape[1])]) \
         if W is None else np.asarray(W, float).reshape(H.shape)
     train = _Lines(np.asarray(f, float), H, W)
-    if validation is not None:
-        fit_set, val = train, _Lines(validation[0], np.asarray(validation[1]).reshape(
-            validation[0].size, -1), np.ones((validation[0].size, H.shape[1])))
-        what = "the validation data"
-    else:
-        fit_set, val = train.take(slice(0, None, 2)), train.take(slice(1, None, 2))
-        what = "the odd lines (model fitted on the even ones)"
+    fit_set, val, what = _sets(train, validation)
     if fit_set.f.size < 16:
         raise InputError(f"{fit_set.f.size} fitting lines are too few for a model",
                          where="${data}")

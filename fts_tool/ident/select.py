@@ -579,6 +579,18 @@ def supported_model(fit: RationalFit, d: FitLines, df: float, val: FitLines | No
     return fit, notes
 
 
+def _final_fit(train: FitLines, n_p: int, n_z: int, delay: float,
+               poles0: NDArray[np.complex128] | None, chosen: _Trial | None) -> RationalFit:
+    """The validated structure fitted on every line; minimum phase when the validated one
+    is and that fits as well."""
+    fit = _fit_order(train, n_p, n_z, delay, poles0)
+    if chosen is not None and chosen.rhp_zeros == 0 and np.any(fit.zeros.real > 0):
+        mp = minimum_phase(fit, train)
+        if holdout_nrmse(mp, train) <= (1 + ORDER_TOLERANCE) * holdout_nrmse(fit, train):
+            fit = mp
+    return fit
+
+
 def probe_holdout(train: FitLines, fit: RationalFit, validation: FitLines | None = None
                   ) -> float:
     """The held-out score of ``fit``'s structure (order, zeros, delay; warm-started from its
@@ -653,13 +665,7 @@ def fit_rational_model(train: FitLines, opts: RationalOptions,
         delay, poles0, held_out = 0.0, None, None
     if n_p < 1:  # the support rules left nothing (data without a response): keep the order
         n_p, n_z, poles0 = chosen.n_poles, chosen.n_zeros, chosen.fit.poles  # type: ignore
-    fit = _fit_order(train, n_p, n_z, delay, poles0)
-    if chosen is not None and chosen.rhp_zeros == 0 and np.any(fit.zeros.real > 0):
-        # the validated structure is minimum phase: so is the fit of every line, when it
-        # fits as well
-        mp = minimum_phase(fit, train)
-        if holdout_nrmse(mp, train) <= (1 + ORDER_TOLERANCE) * holdout_nrmse(fit, train):
-            fit = mp
+    fit = _final_fit(train, n_p, n_z, delay, poles0, chosen)
     fit, final_notes = supported_model(fit, train, df)
     notes += final_notes
     fit.order_scan = [{"poles": t.n_poles, "zeros": t.n_zeros,

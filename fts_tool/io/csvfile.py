@@ -77,7 +77,7 @@ def read_header(path: str | os.PathLike[str]) -> CsvHeader:
         raise InputError(f"cannot read file ({err.strerror})", where=where) from None
     bom = 3 if head.startswith(b"\xef\xbb\xbf") else 0
     raw_lines = head[bom:].split(b"\n")
-    if len(raw_lines) < 2 and len(head) >= 2 * MAX_LINE_BYTES:
+    if len(raw_lines[0].rstrip(b"\r")) > MAX_LINE_BYTES:
         raise InputError(f"expected a header line of at most {MAX_LINE_BYTES} bytes, found a "
                          "longer one (is this a CSV file?)", where=where)
     offsets = np.cumsum([0] + [len(x) + 1 for x in raw_lines]) + bom
@@ -86,6 +86,11 @@ def read_header(path: str | os.PathLike[str]) -> CsvHeader:
              zip(complete[:MAX_PREAMBLE_LINES + 2], offsets, strict=False)]
     if not lines or not lines[0].strip() and len([x for x in lines if x.strip()]) == 0:
         raise InputError("expected a header row, found an empty file", where=where)
+    long = [i for i, x in enumerate(raw_lines[:len(lines)]) if len(x.rstrip(b"\r")) >
+            MAX_LINE_BYTES]
+    if long:
+        raise InputError(f"expected lines of at most {MAX_LINE_BYTES} bytes, found a longer one "
+                         f"(line {long[0] + 1})", where=where)
     first = next((i for i, x in enumerate(lines) if x.strip() and _is_numeric(x)), None)
     if first is None:
         if len(lines) < 2 or not any(x.strip() for x in lines[1:]):
@@ -116,6 +121,7 @@ def _blocks(fh: io.BufferedReader, where: str) -> Iterator[tuple[bytes, int]]:
         chunk = fh.read(BLOCK_BYTES)
         if not chunk:
             if rest.strip():
+                _check_line_lengths(rest, offset, where)
                 yield rest, offset
             return
         data = rest + chunk
@@ -126,9 +132,26 @@ def _blocks(fh: io.BufferedReader, where: str) -> Iterator[tuple[bytes, int]]:
                                  f"longer one at offset {offset}", where=where)
             rest = data
             continue
+        _check_line_lengths(data[:cut + 1], offset, where)
         yield data[:cut + 1], offset
         offset += cut + 1
         rest = data[cut + 1:]
+
+
+def _check_line_lengths(block: bytes, offset: int, where: str) -> None:
+    """Every line of a block of whole lines is at most :data:`MAX_LINE_BYTES` long (a block
+    ends at a line break, so one line may be as long as the block)."""
+    b = np.frombuffer(block, dtype=np.uint8)
+    ends = np.flatnonzero(b == 10)
+    if block and block[-1:] != b"\n":  # the last line of a file without a final line break
+        ends = np.append(ends, b.size)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    long = np.flatnonzero(ends - starts > MAX_LINE_BYTES)
+    if long.size:
+        i = int(long[0])
+        raise InputError(f"expected lines of at most {MAX_LINE_BYTES} bytes, found one of "
+                         f"{int(ends[i] - starts[i])} bytes at offset {offset + int(starts[i])}",
+                         where=where)
 
 
 def _check_fields(raw: bytes, header: CsvHeader, where: str, row0: int) -> None:
