@@ -38,6 +38,14 @@ class CsvHeader:
 
 
 def _decode(raw: bytes, where: str, offset: int = 0) -> str:
+    nul = raw.find(b"\x00")
+    if nul >= 0:
+        # NUL is valid UTF-8, but no text export holds it: UTF-16 (every other byte NUL for
+        # ASCII) read as UTF-8 would be a header of strange names and no numeric row
+        at = f"a NUL byte at offset {offset + nul}"
+        kind = f"UTF-16 or UTF-32 text ({at})" if raw.count(b"\x00") * 4 >= len(raw) else at
+        raise InputError(f"expected UTF-8 text, found {kind}", where=where,
+                         hint="save the file as UTF-8")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as err:

@@ -98,6 +98,23 @@ def _finite(a: NDArray[np.float64], name: str, where: str) -> NDArray[np.float64
     return a
 
 
+MAX_VALUE = 1e150  # SI values beyond 1e+-150 are no measurement: their squares leave the range
+MAX_FREQ_HZ = 1e9
+
+
+def _in_range(a: NDArray[Any], name: str, where: str) -> NDArray[Any]:
+    """``a`` (SI) with magnitudes at most 1e150 and, unless all zero, some of at least 1e-150:
+    beyond, the squares of an FRF estimate or a fit overflow or vanish."""
+    big = float(np.nanmax(np.abs(a))) if np.any(np.isfinite(a)) else 0.0
+    if big > MAX_VALUE:
+        raise InputError(f"{name}: expected magnitudes of at most {MAX_VALUE:g} (SI), found "
+                         f"{big:.3g}", where=where, hint="check the column's unit")
+    if 0 < big < 1 / MAX_VALUE:
+        raise InputError(f"{name}: expected magnitudes of at least {1 / MAX_VALUE:g} (SI), "
+                         f"found at most {big:.3g}", where=where, hint="check the column's unit")
+    return a
+
+
 def _fs_from_time(t: NDArray[np.float64], where: str, col: str) -> float:
     if t.size < 2:
         raise InputError("expected at least 2 samples", where=where)
@@ -258,6 +275,8 @@ def read_timeseries(path: str | os.PathLike[str], *, time_col: str = "t",
         k = to_si(1.0, unit)
         if k != 1.0:
             c *= k  # in place: the record may be large
+    for c, r in zip(cols, refs, strict=False):
+        _in_range(c, f"column {r.name!r}", where)
     u, y = cols[0], cols[1]
     force = cols[2] if force_col else None
     if not (u.size == y.size and (force is None or force.size == u.size)):
@@ -328,6 +347,8 @@ def _multi_from_arrays(arrays: dict[str, NDArray[Any]], where: str, input_col: l
             raise InputError(f"array {n!r}: expected finite numbers", where=where)
     ku = to_si(1.0, input_unit or "V")
     ky = to_si(1.0, output_unit or "m")
+    _in_range(u * ku, f"array {input_col[0]!r}", where)
+    _in_range(y * ky, f"array {output_col[0]!r}", where)
     return MultiSeries(rate, u * ku, y * ky, tuple(f"u{i + 1}" for i in range(u.shape[2])),
                        tuple(f"y{i + 1}" for i in range(y.shape[2])),
                        si_unit(input_unit or "V"), si_unit(output_unit or "m"), pu or py)
@@ -432,6 +453,10 @@ def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col:
     assert rate is not None
     u = np.column_stack(cols[:len(ins)]) * to_si(1.0, uu)
     y = np.column_stack(cols[len(ins):len(ins) + len(outs)]) * to_si(1.0, yu)
+    for j, n in enumerate(ins):
+        _in_range(u[:, j], f"column {n!r}", where)
+    for j, n in enumerate(outs):
+        _in_range(y[:, j], f"column {n!r}", where)
     if u.shape[0] < 16:
         raise InputError(f"expected a record of at least 16 samples, found {u.shape[0]}",
                          where=where)
@@ -469,6 +494,7 @@ def _frf_table(f: NDArray[np.float64], h: NDArray[np.complex128],
     _check_freq(f, where, fname)
     if not np.all(np.isfinite(h)):
         raise InputError("expected a finite response on every line", where=where)
+    _in_range(h, "the response", where)
     if coh is not None and np.any((coh < 0) | (coh > 1)):
         i = int(np.flatnonzero((coh < 0) | (coh > 1))[0])
         raise InputError(f"coherence: expected values in [0, 1], found {coh[i]} at row "
@@ -483,6 +509,9 @@ def _check_freq(f: NDArray[np.float64], where: str, fname: str) -> None:
         raise InputError(f"expected at least 2 frequency lines, found {f.size}", where=where)
     if not np.all(np.isfinite(f)):
         raise InputError(f"{fname}: expected finite frequencies", where=where)
+    if np.max(f) > MAX_FREQ_HZ:
+        raise InputError(f"{fname}: expected frequencies of at most {MAX_FREQ_HZ:g} Hz, found "
+                         f"{np.max(f):.3g} Hz", where=where, hint="check the column's unit")
     if np.any(np.diff(f) <= 0) or f[0] <= 0:
         bad = int(np.flatnonzero(np.diff(f) <= 0)[0]) + 2 if np.any(np.diff(f) <= 0) else 1
         raise InputError(f"{fname}: expected positive, strictly increasing frequencies, found "
@@ -508,6 +537,7 @@ def read_frf_arrays(path: str | os.PathLike[str], *, input_unit: str | None = No
         return _frf_table(f, h[:, 0, 0] * k, None if coh is None else coh[:, 0, 0], None, inp,
                           out, src.where, "frequency", notes)
     _check_freq(f, src.where, "frequency")
+    _in_range(h * k, "the response", src.where)
     return FrfMatrix(f, h * k, coh, tuple(f"u{i + 1}" for i in range(n_in)),
                      tuple(f"y{o + 1}" for o in range(n_out)), inp, out, tuple(notes))
 
@@ -537,6 +567,7 @@ def read_uff(path: str | os.PathLike[str], *, input_unit: str | None = None,
         if C is not None and (o, i) in cohs:
             C[:, outs.index(o), ins.index(i)] = cohs[(o, i)]
     _check_freq(f, where, "frequency")
+    _in_range(H, "the response", where)
     return FrfMatrix(f, H, C, ins, outs, inp, out, tuple(notes))
 
 

@@ -482,6 +482,21 @@ BAD_CSV: dict[str, str | bytes] = {
                                                              for i in range(20)),
     "FRF no re/im": "freq_hz,gain\n" + "".join(f"{10 + i},1\n" for i in range(20)),
     "FRF zero response": "freq_hz,re,im\n" + "".join(f"{10 + i},0,0\n" for i in range(20)),
+    # values no measurement has: their squares leave the floating-point range (the first
+    # had been an internal LinAlgError, the others blamed the band or the order)
+    "FRF at 1e308 Hz": "freq_hz,re,im\n" + "".join(f"{10 + i},1,0.1\n" for i in range(19))
+    + "1e308,1,0.1\n",
+    "FRF response 1e300": "freq_hz,re,im\n" + "".join(
+        f"{10 + i},{1e300 / (1 + i)},1e299\n" for i in range(20)),
+    "FRF response 1e-300": "freq_hz,re,im\n" + "".join(
+        f"{10 + i},{1e-300 / (1 + i)},1e-301\n" for i in range(20)),
+    "series 1e307": "t,u,y\n" + "".join(f"{i * 1e-4},{np.sin(i / 3) * 1e307},{np.cos(i / 3)}\n"
+                                       for i in range(400)),
+    "series 1e-310": "t,u,y\n" + "".join(f"{i * 1e-4},{np.sin(i / 3)},{np.cos(i / 3) * 1e-310}\n"
+                                        for i in range(400)),
+    "series FRF 1e-200": "t,u,y\n" + "".join(
+        f"{i * 1e-4},{np.sin(i / 3) * 1e100},{np.cos(i / 3) * 1e-100}\n" for i in range(400)),
+    "UTF-16 without BOM": "t,u,y\n0,1,2\n".encode("utf-16-le"),
 }
 for _name, _content in BAD_CSV.items():
     extra = ["--output-unit", "m"] if _name == "unit conflict" else []
@@ -863,6 +878,13 @@ EXPECT.update({
     "tune -o - --export-c a FIFO": "a FIFO with no reader",
     "verify --json --junit a FIFO": "a FIFO with no reader",
     "identify a CSV with a long line": "at most 65536 bytes",
+    "identify csv FRF at 1e308 Hz": "expected frequencies of at most 1e+09 Hz",
+    "identify csv FRF response 1e300": "expected magnitudes of at most 1e+150",
+    "identify csv FRF response 1e-300": "expected magnitudes of at least 1e-150",
+    "identify csv series 1e307": "column 'u': expected magnitudes of at most 1e+150",
+    "identify csv series 1e-310": "column 'y': expected magnitudes of at least 1e-150",
+    "identify csv series FRF 1e-200": "expected an FRF of magnitude 1e-150 to 1e+150 m/V",
+    "identify csv UTF-16": "expected UTF-8 text, found UTF-16 or UTF-32 text",
 })
 
 
