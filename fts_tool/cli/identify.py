@@ -223,7 +223,7 @@ def _summary(plant: Any, output: Path) -> None:
         sd = fit.param_std
         for row in _parameter_rows(plant):
             t.add_row(*row)
-        t.add_row("delay", fmt(m.delay_s * 1e6, ".4g"), fmt(
+        t.add_row("delay", fmt(m.delay_s * 1e6, ".4g"), _std(
             sd["delay_s"] * 1e6 if "delay_s" in sd else None, ".2g"), "µs")
         band = f"{fit.fmin_hz:.4g}-{fit.fmax_hz:.5g} Hz"
         used = f", {fit.lines_used} lines" if fit.lines_used is not None else ""
@@ -303,6 +303,11 @@ def _scan_table(fit: Any) -> None:
                         "support)", markup=False)
 
 
+def _std(value: float | None, spec: str = ".4g") -> str:
+    """A standard deviation; '-' where none was estimated (a parameter held fixed)."""
+    return "-" if value is None else fmt(value, spec)
+
+
 def _parameter_rows(plant: Any) -> list[tuple[str, str, str, str]]:
     import numpy as np
 
@@ -311,15 +316,15 @@ def _parameter_rows(plant: Any) -> list[tuple[str, str, str, str]]:
     m, sd, u = plant.model, plant.fit.param_std, plant.units
     if m.params is not None:
         p = m.params
-        return [("gain ε", fmt(p.gain), fmt(sd.get("gain")), f"{u.output}/{u.input}"),
-                ("f0", fmt(p.f0_hz, ".6g"), fmt(sd.get("f0_hz")), "Hz"),
-                ("ζ", fmt(p.zeta), fmt(sd.get("zeta")), ""),
-                ("τ", fmt(p.tau_s), fmt(sd.get("tau_s")), "s")]
+        return [("gain ε", fmt(p.gain), _std(sd.get("gain")), f"{u.output}/{u.input}"),
+                ("f0", fmt(p.f0_hz, ".6g"), _std(sd.get("f0_hz")), "Hz"),
+                ("ζ", fmt(p.zeta), _std(sd.get("zeta")), ""),
+                ("τ", fmt(p.tau_s), _std(sd.get("tau_s")), "s")]
     rows = []
     if plant.fit.modes:
         for md in plant.fit.modes:
-            rows.append(("mode f", f"{md.f_hz:.5g}", fmt(md.f_std_hz, ".2g"), "Hz"))
-            rows.append(("  ζ", f"{md.zeta:.4f}", fmt(md.zeta_std, ".2g"), ""))
+            rows.append(("mode f", f"{md.f_hz:.5g}", _std(md.f_std_hz, ".2g"), "Hz"))
+            rows.append(("  ζ", f"{md.zeta:.4f}", _std(md.zeta_std, ".2g"), ""))
     tf = plant_model(plant)
     for kind, roots in (("pole", tf.poles), ("zero", tf.zeros)):
         if kind == "pole" and plant.fit.modes:

@@ -36,6 +36,7 @@ from .rational import RationalFit
 from .select import (
     DELAY_MARGIN,
     ORDER_TOLERANCE,
+    SCORE_FLOOR,
     FitLines,
     RationalOptions,
     fit_rational_model,
@@ -125,7 +126,7 @@ def fts3_candidate(d: FitLines, weighting: Any, val: FitLines | None,
     first = fit_fts3(fit_set.f, fit_set.h, wl_fit, estimate_delay=estimate_delay,
                      max_nfev=200)
     v_first = _score(vset, first.response(vset.f))
-    if beat is not None and v_first > 2 * beat:
+    if beat is not None and v_first > 2 * max(beat, SCORE_FLOOR):
         notes.append(f"fts3: held-out error {100 * v_first:.3g} %, more than twice the best "
                      "of the other structures: not refitted")
         return Candidate("fts3", weighting, first, v_first, 4 + int(estimate_delay), notes)

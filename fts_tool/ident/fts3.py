@@ -185,6 +185,9 @@ def fit_fts3(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
 
     f = np.asarray(freq_hz, float)
     w = np.ones(f.size) if weights is None else np.asarray(weights, float)
+    # weights of unit size: least_squares' gtol is absolute, so weights |H| of 1e-6 m/V
+    # (the absolute error's) had it stop at the first step
+    w = w / np.max(w)
     warnings: list[str] = []
     if f.size < 8:
         raise InputError(f"expected at least 8 frequency lines to fit, found {f.size}",
@@ -208,11 +211,19 @@ def fit_fts3(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
     x0 = np.array([math.log(gain), math.log(f0), math.log(zeta), tau0 * w0,
                    T0 * w0 if estimate_delay else 0.0])
     # the gain within 1e+-20 of its start: a wild trial step must not overflow exp()
-    lb = [x0[0] - 46.0, math.log(f[0]), math.log(1e-5), 0.0, 0.0 if estimate_delay else -1e-12]
-    ub = [x0[0] + 46.0, math.log(f[-1]), math.log(2.0), 1e4, 50.0 if estimate_delay else 1e-12]
-    x0 = np.clip(x0, np.array(lb) + 1e-12, np.array(ub) - 1e-12)
-    res = least_squares(prob.resid, x0, jac=prob.jac, bounds=(lb, ub), x_scale="jac",
-                        method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+    lb = np.array([x0[0] - 46.0, math.log(f[0]), math.log(1e-5), 0.0, 0.0])
+    ub = np.array([x0[0] + 46.0, math.log(f[-1]), math.log(2.0), 1e4, 50.0])
+    x0 = np.clip(x0, lb + 1e-12, ub - 1e-12)
+    # without the delay its parameter is left out, not boxed in [-1e-12, 1e-12]: so narrow a
+    # box distorted the trust region's scaling (200 steps fell 1e6 short of convergence)
+    n = 5 if estimate_delay else 4
+    res = least_squares(lambda v: prob.resid(np.append(v, x0[4:])[:5]), x0[:n],
+                        jac=lambda v: prob.jac(np.append(v, x0[4:])[:5])[:, :n],
+                        bounds=(lb[:n], ub[:n]), x_scale="jac", method="trf", xtol=1e-12,
+                        ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+    if not estimate_delay:
+        res.x = np.append(res.x, 0.0)
+        res.jac = np.hstack([res.jac, np.zeros((res.jac.shape[0], 1))])
     gain_, f0_, zeta_, tau_, T_ = prob.unpack(res.x)
     std = _std(res, prob, warnings)
     if res.status == 0:

@@ -35,6 +35,7 @@ from ..artefacts import (
 )
 from ..errors import InputError, render_names
 from ..io import FrfMatrix, FrfTable, MultiSeries, TimeSeries
+from ..io.readers import MAX_VALUE
 from ..notices import records_warnings
 from ..progress import Progress
 from ..systems import model_tf
@@ -217,6 +218,13 @@ def _lines(data: TimeSeries | FrfTable, opts: IdentifyOptions) -> _Lines:
     if not np.all(np.isfinite(h)) or np.all(h == 0):
         raise InputError("the FRF estimate is zero or not finite: no output response",
                          where="${data}")
+    big = float(np.max(np.abs(h)))
+    if not 1 / MAX_VALUE <= big <= MAX_VALUE:
+        # the output per input, each in range, can still be out of it (1e100 V in, 1e-100 m
+        # out): the fit's squares would leave the floating-point range
+        raise InputError(f"expected an FRF of magnitude {1 / MAX_VALUE:g} to {MAX_VALUE:g} "
+                         f"{data.output_unit}/{data.input_unit}, found {big:.3g}",
+                         where="${data}", hint="check the units of the input and output")
     # a line whose output is at rounding level (200 dB below the largest) carries no
     # response to fit (e.g. input content that only the measurement saw); a log-error fit
     # cannot take it, and a validation set of such lines has no norm

@@ -147,6 +147,7 @@ def _nls(s: NDArray[np.complex128], hd: NDArray[np.complex128], wl: NDArray[np.f
 
     zp, pp = _to_params(zeros), _to_params(poles)
     nz = len(zp)
+    wl = wl / np.max(wl)  # unit-size weights: the stopping tests are absolute
 
     def model(v: NDArray[np.float64]) -> NDArray[np.complex128]:
         return eval_zpk(_from_params(v[1:1 + nz], zeros), _from_params(v[1 + nz:], poles),

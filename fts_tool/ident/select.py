@@ -584,6 +584,15 @@ def _final_fit(train: FitLines, n_p: int, n_z: int, delay: float,
     """The validated structure fitted on every line; minimum phase when the validated one
     is and that fits as well."""
     fit = _fit_order(train, n_p, n_z, delay, poles0)
+    if poles0 is not None and poles0.size == n_p:
+        # the relocation from the validated poles can run away (poles decades above the
+        # band make it ill-conditioned: a 1e-10 held-out fit became 99.6 % on every line);
+        # the validated poles with their residues refitted on every line are the fallback
+        kept = _with_delay(fit_from_poles(train.f, train.h * np.exp(2j * np.pi * train.f
+                                                                    * delay),
+                                          train.w, poles0, n_z), train, delay)
+        if holdout_nrmse(kept, train) < holdout_nrmse(fit, train):
+            fit = kept
     if chosen is not None and chosen.rhp_zeros == 0 and np.any(fit.zeros.real > 0):
         mp = minimum_phase(fit, train)
         if holdout_nrmse(mp, train) <= (1 + ORDER_TOLERANCE) * holdout_nrmse(fit, train):

@@ -145,10 +145,13 @@ def _relocate(s: NDArray[np.complex128], H: NDArray[np.complex128], W: NDArray[n
     R22 = np.vstack(blocks)
     # relaxation: Re sum(sigma) = m  (sum of sigma's basis + dt over lines)
     rel = np.concatenate([np.real(phi.sum(axis=0)), [m]]) / col2
-    scale = float(np.linalg.norm(R22))
-    M = np.vstack([R22, rel * scale / m])
+    # the row weighted like the blocks whatever H's scale (rel grows as 1/|H| through col2;
+    # left as it was, lstsq's cut-off dropped sigma's information at |H| ~ 1e-10 and the
+    # relaxation vanished at 1e30)
+    scale = float(np.linalg.norm(R22)) / float(np.linalg.norm(rel))
+    M = np.vstack([R22, rel * scale])
     rhs = np.zeros(M.shape[0])
-    rhs[-1] = scale
+    rhs[-1] = m * scale
     sol, *_ = np.linalg.lstsq(M, rhs, rcond=None)
     sol /= col2
     ct = sol[:nb]
@@ -200,7 +203,10 @@ def pole_residue_zpk(pr: PoleResidue, s_ref: NDArray[np.complex128]
     n = A.shape[0]
     n_zeros = n if pr.proper else n - 1 - pr.n_constraints
     # the system pencil: d ~ 0 (a biproper fit of a strictly proper response) stays exact
-    M = np.block([[A, b[:, None]], [pr.c[None, :], np.full((1, 1), pr.d)]])
+    # the zeros do not change with the output's scale: c and d normalised (the pencil's
+    # eigenvalues lost their accuracy with |H| ~ 1e-10 against poles ~ 1e9 rad/s)
+    cs = float(np.linalg.norm(np.append(pr.c, pr.d))) or 1.0
+    M = np.block([[A, b[:, None]], [pr.c[None, :] / cs, np.full((1, 1), pr.d / cs)]])
     E = np.zeros((n + 1, n + 1))
     E[:n, :n] = np.eye(n)
     with np.errstate(all="ignore"):
