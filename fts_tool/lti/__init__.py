@@ -5,7 +5,7 @@ says ``omega`` or ``_rad_s``, Hz where it says ``_hz``); it imports nothing from
 :mod:`fts_tool.errors` and :mod:`fts_tool.units`.
 """
 
-from .discrete import METHODS, DTf, StateSpace, c2d_ss, discretize, realise, sos
+from .discrete import METHODS, DTf, SosDTf, StateSpace, c2d_ss, discretize, realise, sos
 from .grid import frequency_grid
 from .iff import (
     ForceLoopPlant,
@@ -54,7 +54,7 @@ from .tf import (
 )
 
 __all__ = [
-    "METHODS", "DTf", "StateSpace", "c2d_ss", "discretize", "realise", "sos",
+    "METHODS", "DTf", "SosDTf", "StateSpace", "c2d_ss", "discretize", "realise", "sos",
     "frequency_grid",
     "ForceLoopPlant", "SingleDof", "check_interlacing", "damped_plant", "damping_loop_poles",
     "damping_loop_poles_batch", "damping_loop_poly", "first_mode_damping", "single_dof_plant",

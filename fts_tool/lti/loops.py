@@ -25,11 +25,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from .discrete import DTf, discretize
+from .discrete import DTf, StateSpace, cascade_realise, discretize
 from .grid import frequency_grid
 from .margins import Margins, loop_margins, nyquist_unstable_closed_loop_poles
-from .sampled import ZohPlant, closed_loop_eigenvalues, frf_zoh, tustin_dtf, zoh_plant
-from .tf import Tf, closed_loop_den, is_hurwitz, origin_poles, rhp_poles
+from .sampled import (
+    ZohPlant,
+    closed_loop_eigenvalues,
+    controller_state_space,
+    feedback_matrix,
+    frf_zoh,
+    tustin_dtf,
+    zoh_plant,
+)
+from .tf import Tf, origin_poles, rhp_poles
 
 __all__ = ["PlantView", "LoopSpecs", "Violation", "LoopResult", "analyse_loop",
            "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run"]
@@ -237,31 +245,54 @@ def nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array, *,
                                               origin_poles=origin_poles)
 
 
+def _controller_ss(k: Tf | DTf | InputLoop) -> StateSpace:
+    """The controller (or the controller seen at the plant input with a DOB) as the state
+    space of its blocks (:func:`fts_tool.lti.sampled.controller_state_space`)."""
+    if isinstance(k, InputLoop):
+        return controller_state_space(k.c, k.q, k.q_inverse_plant)
+    return controller_state_space(k)
+
+
+def _open_loop_counts(k: Tf | DTf | InputLoop) -> tuple[int, int]:
+    """(unstable poles, poles at the origin or z = 1) of the controller, counted on its
+    state space (for a DOB: the blocks' own poles and the zeros of 1 - Q)."""
+    ss = _controller_ss(k)
+    ev = np.linalg.eigvals(ss.A) if ss.A.size else np.zeros(0, complex)
+    if ss.dt:
+        return (int(np.sum(np.abs(ev) > 1 + 1e-12)), int(np.sum(np.abs(ev - 1.0) < 1e-9)))
+    scale = np.maximum(1.0, np.abs(ev))
+    return (int(np.sum(ev.real > 1e-9 * scale)), int(np.sum(np.abs(ev) < 1e-9 * scale)))
+
+
 def _stability(k: Tf | DTf | InputLoop, view: PlantView,
                loop_fn: Callable[[Array], CArray] | None, w: Array, values: CArray
                ) -> tuple[bool, int | None]:
-    c = k.combined() if isinstance(k, InputLoop) else k
+    """Closed-loop stability: the eigenvalues of the interconnected state space (the
+    plant's exact ZOH equivalent, or its continuous realisation without a delay, and the
+    controller's blocks), else the Nyquist count (an FRF, a continuous delay)."""
     if view.use_frf and view.model is not None:
         # margins come from the measurement, stability from the model (the FRF's band
         # rarely reaches where |L| is small, which the Nyquist count needs)
         mv = view.model_view
 
         def model_loop(x: Array) -> CArray:
-            return np.asarray(c.response(x) * mv.response(x), dtype=complex)
+            return np.asarray(k.response(x) * mv.response(x), dtype=complex)
 
-        return _stability(c, mv, model_loop, w, model_loop(w))
-    if view.sampled and not view.use_frf and isinstance(c, DTf):
+        return _stability(k, mv, model_loop, w, model_loop(w))
+    discrete = isinstance(k.c if isinstance(k, InputLoop) else k, DTf)
+    if view.sampled and not view.use_frf and discrete:
         assert view.zoh is not None
-        ev = closed_loop_eigenvalues(c, view.zoh, view.computation_delay_samples)
+        ev = closed_loop_eigenvalues(_controller_ss(k), view.zoh,
+                                     view.computation_delay_samples)
         n = int(np.sum(np.abs(ev) >= 1.0 - 1e-12))
         return n == 0, n
-    c_unstable = (int(np.sum(np.abs(c.poles()) > 1 + 1e-12)) if isinstance(c, DTf)
-                  else rhp_poles(c.den))
-    c_origin = (int(np.sum(np.abs(c.poles() - 1.0) < 1e-9)) if isinstance(c, DTf)
-                else origin_poles(c.den))
-    if (not view.sampled and not view.use_frf and isinstance(c, Tf) and view.model is not None
+    if (not view.sampled and not view.use_frf and not discrete and view.model is not None
             and view.model.delay_s == 0.0):
-        return bool(is_hurwitz(closed_loop_den(c, view.model))), None
+        p = cascade_realise(view.model)
+        poles = np.linalg.eigvals(feedback_matrix(p.A, p.B, p.C, p.D, _controller_ss(k)))
+        n = int(np.sum(poles.real >= 0.0))
+        return n == 0, n
+    c_unstable, c_origin = _open_loop_counts(k)
     p_unstable = view.unstable_poles + c_unstable
     n_origin = view.integrators + c_origin
     if loop_fn is not None and not view.sampled:

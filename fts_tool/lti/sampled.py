@@ -25,17 +25,18 @@ stability is decided exactly from the eigenvalues of the interconnected state sp
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from .discrete import DTf, StateSpace, realise
+from .discrete import DTf, SosDTf, StateSpace, cascade_realise
 from .tf import Tf
 
 __all__ = ["ZohPlant", "zoh_plant", "frf_zoh", "tustin_s", "tustin_dtf", "TustinDTf",
-           "loop_response",
-           "closed_loop_eigenvalues", "dtf_state_space", "zoh_state_space"]
+           "loop_response", "closed_loop_eigenvalues", "controller_state_space",
+           "feedback_matrix", "dtf_state_space", "zoh_state_space"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -65,52 +66,58 @@ class ZohPlant:
         """Number of states of the plant (without the delay line)."""
         return int(self.phi.shape[0])
 
-    def _modal(self) -> tuple[CArray, CArray, CArray, CArray] | None:
-        """Phi = V diag(lam) V^-1: C V, V^-1 Gamma0, V^-1 Gamma1 (None if V is ill-conditioned,
-        e.g. a repeated pole)."""
-        cache = self.__dict__.get("_modal_cache", False)
-        if cache is not False:
-            return cache
-        lam, v = np.linalg.eig(self.phi)
-        out: tuple[CArray, CArray, CArray, CArray] | None = None
-        if np.linalg.cond(v) < 1e8:
-            vi = np.linalg.inv(v).astype(complex)
-            out = (np.asarray(lam, complex), np.asarray(self.c @ v, complex),
-                   np.asarray(vi @ self.gamma0, complex), np.asarray(vi @ self.gamma1, complex))
-        object.__setattr__(self, "_modal_cache", out)
-        return out
+    def _blocks(self) -> list[tuple[int, int]]:
+        """The diagonal blocks of Phi, which is block lower triangular for the cascade
+        realisation (one 1x1 or 2x2 block per section; e^{A T} keeps A's zeros exactly):
+        (start, stop) of each, one block for a dense Phi. Cached."""
+        cache = self.__dict__.get("_blocks_cache")
+        if cache is None:
+            n = self.order
+            nz = self.phi != 0.0
+            last = np.where(nz.any(axis=1), n - 1 - np.argmax(nz[:, ::-1], axis=1), -1)
+            reach = np.maximum.accumulate(np.maximum(last, np.arange(n)))
+            starts = [0] + [i for i in range(1, n) if reach[i - 1] < i]
+            cache = list(zip(starts, starts[1:] + [n], strict=True))
+            object.__setattr__(self, "_blocks_cache", cache)
+        return cast(list[tuple[int, int]], cache)
 
-    def response(self, omega: ArrayLike, chunk: int = 512) -> CArray:
+    def response(self, omega: ArrayLike, chunk: int = 16384) -> CArray:
         """P_d(e^{j omega T}), ``omega`` in rad/s (0 < omega < pi/T).
 
-        In modal form when Phi diagonalises well (one pass over every frequency), else by a
-        linear solve per frequency."""
+        (zI - Phi) x = Gamma0 + Gamma1/z is solved at every frequency by block forward
+        substitution over the diagonal blocks of Phi (:meth:`_blocks`), n^2 per frequency
+        and exact wherever Phi's eigenvalues sit. A modal sum is not: a double integrator's
+        double pole at z = 1 is a Jordan block, whose split eigenvectors turned 1/(z - 1)^2
+        into a difference of two huge residues (17 times too small at 1 kHz)."""
         w = np.asarray(omega, dtype=float)
-        z = np.exp(1j * w * self.dt)
-        out = np.empty(w.shape, dtype=complex)
+        z = np.exp(1j * w * self.dt).reshape(-1)
+        out = np.zeros(z.shape, dtype=complex)
         n = self.order
-        modal = self._modal() if n else None
-        if n == 0:
-            out[:] = self.d_direct
-        elif modal is not None:
-            lam, cv, g0, g1 = modal
-            zz = z.reshape(-1)[:, None]
-            out = ((cv * g0) / (zz - lam)).sum(axis=1) + ((cv * g1) / (zz - lam)).sum(axis=1) \
-                / zz[:, 0]
-            out = out.reshape(w.shape)
-            if self.d_direct:
-                out += self.d_direct * (z ** -1 if self.theta_s > 0 else 1.0)
-        else:
-            eye = np.eye(n)
-            for i in range(0, w.size, chunk):
-                zz = z[i:i + chunk]
-                m = zz[:, None, None] * eye[None] - self.phi[None]
-                rhs = self.gamma0[None, :] + self.gamma1[None, :] / zz[:, None]
-                x = np.linalg.solve(m, rhs[..., None])[..., 0]
-                out[i:i + chunk] = x @ self.c
-            if self.d_direct:
-                out += self.d_direct * (z ** -1 if self.theta_s > 0 else 1.0)
-        return np.asarray(out * z ** (-self.delay_samples), dtype=complex)
+        for i in range(0, z.size, chunk) if n else []:
+            zz = z[i:i + chunk]
+            x = np.empty((zz.size, n), dtype=complex)
+            rhs = self.gamma0[None, :] + self.gamma1[None, :] / zz[:, None]
+            for a, b in self._blocks():
+                r = rhs[:, a:b]
+                if b - a == 1:
+                    x[:, a] = r[:, 0] / (zz - self.phi[a, a])
+                elif b - a == 2:  # Cramer's rule on [[z - p00, -p01], [-p10, z - p11]]
+                    (p00, p01), (p10, p11) = self.phi[a:b, a:b]
+                    det = (zz - p00) * (zz - p11) - p01 * p10
+                    x[:, a] = ((zz - p11) * r[:, 0] + p01 * r[:, 1]) / det
+                    x[:, a + 1] = (p10 * r[:, 0] + (zz - p00) * r[:, 1]) / det
+                else:
+                    m = zz[:, None, None] * np.eye(b - a)[None] - self.phi[None, a:b, a:b]
+                    x[:, a:b] = np.linalg.solve(m, r[..., None])[..., 0]
+                if b < n:  # the block's states drive the later ones (real and imaginary
+                    # parts apart: a real product is a plain BLAS call)
+                    xb = x[:, a:b]
+                    low = self.phi[b:, a:b].T
+                    rhs[:, b:] += xb.real @ low + 1j * (xb.imag @ low)
+            out[i:i + chunk] = x @ self.c
+        if self.d_direct:
+            out += self.d_direct * (z ** -1 if self.theta_s > 0 else 1.0)
+        return np.asarray((out * z ** (-self.delay_samples)).reshape(w.shape), dtype=complex)
 
 
 def _phi_gamma(ss: StateSpace, t1: float, t2: float) -> tuple[Array, Array]:
@@ -144,7 +151,7 @@ def zoh_plant(tf: Tf, sample_rate_hz: float, delay_s: float | None = None) -> Zo
     theta = max(tau - d * T, 0.0)
     if theta < 1e-9 * T:
         theta = 0.0
-    ss = realise(tf.without_delay())
+    ss = cascade_realise(tf.without_delay())
     n = ss.A.shape[0]
     if n == 0:
         return ZohPlant(np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.zeros(0), ss.D, d,
@@ -241,17 +248,41 @@ def loop_response(controller: DTf, plant: ZohPlant | CArray, omega: ArrayLike,
 
 
 def dtf_state_space(block: DTf) -> StateSpace:
-    """A discrete transfer function as a state space (controllable canonical form)."""
+    """A discrete transfer function as a state space: controllable canonical form, or for
+    second-order sections (:class:`~fts_tool.lti.discrete.SosDTf`) the series connection of
+    the sections' own forms."""
     from scipy.signal import tf2ss
 
+    if isinstance(block, SosDTf):
+        out = StateSpace(np.zeros((0, 0)), np.zeros(0), np.zeros(0), 1.0, block.dt)
+        for b, a in block.section_tfs():
+            out = _series(out, dtf_state_space(DTf(b, a, block.dt)))
+        return out
     num = np.atleast_1d(np.asarray(block.num, float))
     den = np.atleast_1d(np.asarray(block.den, float))
     if num.size > den.size:
         raise InputError("expected a proper discrete block", where="${controller}")
-    a, b, c, d = tf2ss(num, den)
+    if den.size == 1:  # a static gain (tf2ss would give it a dummy state)
+        return StateSpace(np.zeros((0, 0)), np.zeros(0), np.zeros(0), float(num[-1] / den[0]),
+                          block.dt)
+    # tf2ss drops leading numerator coefficients below 1e-14 in absolute value (a DOB's
+    # Q/P_m of a plant in m/V has them all that small): realise num/max|num|, rescale C, D
+    k = float(np.max(np.abs(num))) or 1.0
+    a, b, c, d = tf2ss(num / k, den)
     return StateSpace(np.asarray(a, float), np.asarray(b, float).reshape(-1),
-                      np.asarray(c, float).reshape(-1), float(np.asarray(d).ravel()[0]),
+                      k * np.asarray(c, float).reshape(-1), k * float(np.asarray(d).ravel()[0]),
                       block.dt)
+
+
+def _series(first: StateSpace, second: StateSpace) -> StateSpace:
+    """``first`` then ``second``: x = (x1, x2), y = C2 x2 + D2 (C1 x1 + D1 u)."""
+    n1, n2 = first.A.shape[0], second.A.shape[0]
+    A = np.zeros((n1 + n2, n1 + n2))
+    A[:n1, :n1], A[n1:, n1:] = first.A, second.A
+    A[n1:, :n1] = np.outer(second.B, first.C)
+    B = np.concatenate([first.B, second.B * first.D])
+    C = np.concatenate([second.D * first.C, second.C])
+    return StateSpace(A, B, C, second.D * first.D, first.dt)
 
 
 def zoh_state_space(p: ZohPlant) -> tuple[Array, Array, Array, float]:
@@ -286,46 +317,83 @@ def zoh_state_space(p: ZohPlant) -> tuple[Array, Array, Array, float]:
     return A, B, C, D
 
 
-def closed_loop_eigenvalues(controller: DTf, plant: ZohPlant,
-                            computation_delay_samples: int = 0) -> CArray:
-    """Eigenvalues of the sampled unity-feedback loop u = C_d z^{-m} (r - y): stable when
-    every one lies strictly inside the unit circle."""
-    ap, bp, cp, dp = zoh_state_space(plant)
-    cs = dtf_state_space(controller)
+def controller_state_space(c: DTf | Tf, q: DTf | Tf | None = None,
+                           q_inverse_plant: DTf | Tf | None = None) -> StateSpace:
+    """The controller from the error e = r - y to the command u as one state space of its
+    blocks' own realisations (never one merged polynomial).
+
+    Without a DOB, C alone. With one (FTS paper Fig. 3: d_hat = (Q/P_m) y - Q u,
+    u = C e - d_hat, Q fed the computed command): u = C e + (Q/P_m) e + Q u, so with states
+    (x_C, x_Qi, x_Q) and the feed-throughs D: u (1 - D_Q) = C_C x_C + C_Qi x_Qi + C_Q x_Q +
+    (D_C + D_Qi) e. Merging the blocks into (C + Q/P_m)/(1 - Q) would multiply their
+    polynomials to a high order whose roots, rounded, may leave the unit circle.
+
+    Blocks are discrete (:class:`DTf`) or continuous (:class:`Tf`); all of one kind.
+    """
+    parts = [c] if q is None or q_inverse_plant is None else [c, q_inverse_plant, q]
+    sss = [dtf_state_space(b) if isinstance(b, DTf) else cascade_realise(b.without_delay())
+           for b in parts]
+    dt = sss[0].dt
+    if len(sss) == 1:
+        return sss[0]
+    (ac, bc, cc, dc), (ai, bi, ci, di), (aq, bq, cq, dq) = (
+        (x.A, x.B, x.C, x.D) for x in sss)
+    if abs(1.0 - dq) < 1e-12:
+        raise InputError("the DOB's Q has unit feed-through: 1 - Q(inf) = 0 makes the command "
+                         "undefined", where="${controller}: dob_q")
+    sizes = [ac.shape[0], ai.shape[0], aq.shape[0]]
+    n = sum(sizes)
+    o1, o2 = sizes[0], sizes[0] + sizes[1]
+    u_x = np.concatenate([cc, ci, cq]) / (1.0 - dq)  # u = u_x . x + u_e e
+    u_e = (dc + di) / (1.0 - dq)
+    A = np.zeros((n, n))
+    A[:o1, :o1], A[o1:o2, o1:o2], A[o2:, o2:] = ac, ai, aq
+    A[o2:, :] += np.outer(bq, u_x)
+    B = np.concatenate([bc, bi, bq * u_e])
+    return StateSpace(A, B, u_x, float(u_e), dt)
+
+
+def feedback_matrix(ap: Array, bp: Array, cp: Array, dp: float, k: StateSpace,
+                    computation_delay_samples: int = 0) -> Array:
+    """The state matrix of the unity-feedback loop u = K z^{-m} (r - y), y = P u (r = 0):
+    discrete with m samples of delay, or continuous (m = 0) for continuous matrices."""
     m = computation_delay_samples
-    # controller output through an m-sample delay line: v[k] = c[k-m]
-    nc, npl = cs.A.shape[0], ap.shape[0]
-    size = npl + nc + m
-    A = np.zeros((size, size))
-    # e = -y = -(cp x + dp u); u = delayed controller output
-    # controller: xc+ = Ac xc + Bc e ; c = Cc xc + Dc e
-    # with m = 0, u = c, algebraic loop u = Cc xc - Dc (cp x + dp u)
+    nc, npl = k.A.shape[0], ap.shape[0]
+    A = np.zeros((npl + nc + m, npl + nc + m))
     if m == 0:
-        denom = 1.0 + cs.D * dp
+        # algebraic loop u = Ck xk - Dk (cp x + dp u)
+        denom = 1.0 + k.D * dp
         if abs(denom) < 1e-12:
-            raise InputError("the sampled loop has an algebraic loop with no solution "
+            raise InputError("the loop has an algebraic loop with no solution "
                              "(1 + D_c D_p = 0)", where="${controller}")
-        # u = (Cc xc - Dc cp x) / denom
-        ux = -cs.D * cp / denom
-        uc = cs.C / denom
-        y_x = cp + dp * ux
-        y_c = dp * uc
+        ux = -k.D * cp / denom
+        uc = k.C / denom
         A[:npl, :npl] = ap + np.outer(bp, ux)
-        A[:npl, npl:npl + nc] = np.outer(bp, uc)
-        A[npl:npl + nc, :npl] = -np.outer(cs.B, y_x)
-        A[npl:npl + nc, npl:npl + nc] = cs.A - np.outer(cs.B, y_c)
-    else:
-        # delay states w1..wm: w1[k+1] = c[k], w_{i+1}[k+1] = w_i[k]; u[k] = w_m[k]
-        iw = npl + nc
-        y_x = cp  # y = cp x + dp u, u = w_m
-        A[:npl, :npl] = ap
-        A[:npl, iw + m - 1] = bp
-        A[npl:npl + nc, :npl] = -np.outer(cs.B, y_x)
-        A[npl:npl + nc, npl:npl + nc] = cs.A
-        A[npl:npl + nc, iw + m - 1] += -cs.B * dp
-        A[iw, :npl] = -cs.D * y_x
-        A[iw, npl:npl + nc] = cs.C
-        A[iw, iw + m - 1] += -cs.D * dp
-        for i in range(1, m):
-            A[iw + i, iw + i - 1] = 1.0
-    return np.asarray(np.linalg.eigvals(A), dtype=complex)
+        A[:npl, npl:] = np.outer(bp, uc)
+        A[npl:, :npl] = -np.outer(k.B, cp + dp * ux)
+        A[npl:, npl:] = k.A - np.outer(k.B, dp * uc)
+        return A
+    # delay states w1..wm: w1[k+1] = c[k], w_{i+1}[k+1] = w_i[k]; u[k] = w_m[k]
+    iw = npl + nc
+    A[:npl, :npl] = ap
+    A[:npl, iw + m - 1] = bp
+    A[npl:iw, :npl] = -np.outer(k.B, cp)
+    A[npl:iw, npl:iw] = k.A
+    A[npl:iw, iw + m - 1] += -k.B * dp
+    A[iw, :npl] = -k.D * cp
+    A[iw, npl:iw] = k.C
+    A[iw, iw + m - 1] += -k.D * dp
+    for i in range(1, m):
+        A[iw + i, iw + i - 1] = 1.0
+    return A
+
+
+def closed_loop_eigenvalues(controller: DTf | StateSpace, plant: ZohPlant,
+                            computation_delay_samples: int = 0) -> CArray:
+    """Eigenvalues of the sampled unity-feedback loop u = C_d z^-m (r - y): stable when
+    every one lies strictly inside the unit circle. ``controller`` is one block or the
+    state space of several (:func:`controller_state_space`)."""
+    ap, bp, cp, dp = zoh_state_space(plant)
+    k = controller if isinstance(controller, StateSpace) else dtf_state_space(controller)
+    a = feedback_matrix(ap, bp, cp, dp, k, computation_delay_samples)
+    return np.asarray(np.linalg.eigvals(a), dtype=complex)

@@ -30,8 +30,10 @@ __all__ = ["DiscreteFilter", "DiscretePlant", "stack_plants", "simulate_pid",
            "simulate_iff", "SimResult"]
 
 
-# (num, den) of a discrete block, descending powers of z
-Coefficients = tuple[ArrayLike, ArrayLike]
+# a discrete block: (num, den), descending powers of z, or second-order sections, an (n, 6)
+# array of rows [b0, b1, b2, 1, a1, a2] (run in series, as the exported C code runs them)
+Polynomials = tuple[ArrayLike, ArrayLike]
+Coefficients = Polynomials | NDArray[np.float64]
 
 
 class DiscreteFilter:
@@ -188,6 +190,28 @@ def _filter_ss(num: ArrayLike, den: ArrayLike) -> tuple[NDArray[np.float64], ...
     return A, B, C, np.array(f.b0)
 
 
+def _block_ss(block: Coefficients) -> tuple[NDArray[np.float64], ...]:
+    """(A, B, C, D) of a block given as (num, den) (:func:`_filter_ss`) or as second-order
+    sections, connected in series (the powers of z common to a section's numerator and
+    denominator cancelled: a first-order section is written z (z - p))."""
+    if not (isinstance(block, np.ndarray) and block.ndim == 2):
+        num, den = block
+        return _filter_ss(num, den)
+    A, B, C, D = np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.array(1.0)
+    for row in block:
+        b, a = np.asarray(row[:3], float), np.asarray(row[3:], float)
+        while a.size > 1 and a[-1] == 0.0 and b[-1] == 0.0:
+            a, b = a[:-1], b[:-1]
+        a2, b2, c2, d2 = _filter_ss(b, a)
+        n1, n2 = A.shape[0], a2.shape[0]
+        big = np.zeros((n1 + n2, n1 + n2))
+        big[:n1, :n1], big[n1:, n1:] = A, a2
+        big[n1:, :n1] = np.outer(b2, C)
+        A, B = big, np.concatenate([B, b2 * D])
+        C, D = np.concatenate([d2 * C, c2]), d2 * D
+    return A, B, C, np.asarray(D)
+
+
 def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
                        dob: tuple[Coefficients, Coefficients] | None,
                        delay: int) -> tuple[NDArray[np.float64], ...]:
@@ -197,10 +221,11 @@ def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
     for u with Q's feed-through; then ``delay`` samples of computation delay. Returns
     (A, B, Cu, Du): z+ = A z + B [r, y_m], u_applied = Cu z + Du [r, y_m].
     """
-    blocks = [_filter_ss(*feedback)]
-    blocks.append(_filter_ss(*feedforward) if feedforward else _filter_ss([0.0], [1.0]))
+    blocks = [_block_ss(feedback)]
+    blocks.append(_block_ss(feedforward) if feedforward is not None
+                  else _filter_ss([0.0], [1.0]))
     if dob:
-        blocks += [_filter_ss(*dob[0]), _filter_ss(*dob[1])]
+        blocks += [_block_ss(dob[0]), _block_ss(dob[1])]
     sizes = [b[0].shape[0] for b in blocks]
     offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
     nk = int(offs[-1])
@@ -324,8 +349,8 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
 
 
 def simulate_iff(position: DiscretePlant, force: DiscretePlant, r: NDArray[np.float64],
-                 disturbance: NDArray[np.float64], *, tracking: Coefficients,
-                 iff: Coefficients,
+                 disturbance: NDArray[np.float64], *, tracking: Polynomials,
+                 iff: Polynomials,
                  hysteresis: BoucWen | None = None, saturation: float | None = None,
                  noise: NDArray[np.float64] | None = None, oversample: int = 1,
                  computation_delay_samples: int = 0, divergence_limit: float | None = None,

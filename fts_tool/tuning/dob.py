@@ -18,7 +18,15 @@ from ..lti import (
     is_hurwitz,
 )
 
-__all__ = ["DobParts", "design_dob", "dob_loop_stable", "dob_input_loop"]
+__all__ = ["DobParts", "design_dob", "dob_loop_stable", "dob_input_loop", "q_over"]
+
+
+def q_over(q: Tf, pm: Tf) -> Tf:
+    """Q/P_m in product form (the poles of P_m its zeros): the expanded polynomial of a high
+    relative degree spans tens of decades (34 for a voice coil with three modes), and its
+    realisation, truncated to double precision, is another filter."""
+    return Tf.from_zpk(np.concatenate([q.zeros, pm.poles]),
+                       np.concatenate([q.poles, pm.zeros]), q.k / pm.k)
 
 
 @dataclass(frozen=True)
@@ -36,7 +44,7 @@ def dob_input_loop(c: Tf, pm: Tf, q: Tf, plant: Tf, omega: NDArray[np.float64]
 
     With u = (C e - (Q/P_m) y + ...)/(1 - Q), this is the loop the plant P sees.
     """
-    k = input_loop_controller(c, q, q * pm.inv())
+    k = input_loop_controller(c, q, q_over(q, pm))
     return np.asarray(k.response(omega) * plant.response(omega), dtype=complex)
 
 
@@ -48,7 +56,7 @@ def dob_loop_stable(c: Tf, pm: Tf, q: Tf, delay_s: float, omega: NDArray[np.floa
     :func:`fts_tool.lti.analyse_loop`.
     """
     view = PlantView.of_model(pm.with_delay(delay_s))
-    return analyse_loop(input_loop_controller(c, q, q * pm.inv()), view, omega).stable
+    return analyse_loop(input_loop_controller(c, q, q_over(q, pm)), view, omega).stable
 
 
 def design_dob(pm: Tf, c: Tf, delay_s: float, cutoff_hz: float, uncertainty: float,
@@ -77,7 +85,7 @@ def design_dob(pm: Tf, c: Tf, delay_s: float, cutoff_hz: float, uncertainty: flo
         raise InfeasibleError(f"the loop with the DOB at {cutoff_hz:g} Hz is unstable with the "
                               f"plant's {delay_s:.3g} s delay, which the DOB does not invert",
                               where="dob", hint="lower ${dob_cutoff_hz} or turn the DOB off")
-    qinv = q * pm.inv()
+    qinv = q_over(q, pm)
     record = DobDesign(
         cutoff_hz=cutoff_hz, order=order,
         q=TransferFunctionData(num=q.num.tolist(), den=q.den.tolist()),

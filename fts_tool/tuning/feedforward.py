@@ -8,6 +8,7 @@ import numpy as np
 
 from ..artefacts import FeedforwardDesign
 from ..lti import Tf, butterworth
+from .dob import q_over
 
 __all__ = ["FeedforwardParts", "design_feedforward"]
 
@@ -25,6 +26,6 @@ def design_feedforward(pm: Tf, cutoff_hz: float) -> FeedforwardParts:
     """Q_c a Butterworth of order = relative degree of P_m (at least 1), so F_c is proper."""
     order = max(pm.relative_degree, 1)
     qc = butterworth(order, 2 * np.pi * cutoff_hz)
-    f = qc * pm.inv()
+    f = q_over(qc, pm)  # Q_c/P_m in product form
     return FeedforwardParts(qc, f, FeedforwardDesign(cutoff_hz=cutoff_hz, order=order,
                                                      num=f.num.tolist(), den=f.den.tolist()))

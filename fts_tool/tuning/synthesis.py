@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import FtsError, InfeasibleError, InputError
 from .design import Evaluation, Problem, Stage, evaluate, lp_stage
 from .refine import OBJECTIVES, objective_value, refine
+from .start import shaped_start
 
 __all__ = ["DesignStages", "run_design", "METHODS_PID", "OBJECTIVES", "DEFAULT_MS"]
 
@@ -140,7 +141,9 @@ def _second_refinement(problem: Problem, start: Evaluation, objective: str) -> S
 def _phase_one(problem: Problem, error: InfeasibleError) -> Evaluation:
     """When the LP is infeasible at the specs: the LP at lower crossover specs, then the
     refinement raising the crossover until every plant meets its own (a design the paper's
-    lines cannot certify may still meet the true specs)."""
+    lines cannot certify may still meet the true specs); failing that, a loop-shaping start
+    (:func:`~fts_tool.tuning.start.shaped_start`: a double integrator's loop is only
+    conditionally stable, which no line of Eq. 11 admits)."""
     specs = [dp.specs for dp in problem.plants]
     problem.paper_lines = False  # Eq. 11 also bounds the crossover from above; the specs do not
     best, climbed = 0.0, None
@@ -163,6 +166,9 @@ def _phase_one(problem: Problem, error: InfeasibleError) -> Evaluation:
         for dp, s in zip(problem.plants, specs, strict=True):
             dp.specs = s
     if climbed is None or best < 1.0:
+        shaped = shaped_start(problem)  # a conditionally stable loop the LP cannot certify
+        if shaped is not None:
+            return shaped
         if best > 0:
             error.message += (f"; with the margins met, the refinement raised the lowest "
                               f"crossover to {best:.3g} of its spec at most")

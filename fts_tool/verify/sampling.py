@@ -15,14 +15,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..artefacts import Controller, PidSpecs
+from ..artefacts import Controller, DiscreteBlock, PidSpecs
 from ..errors import InputError
-from ..lti import DTf, Tf, discretize
+from ..lti import DTf, SosDTf, Tf, discretize
 from ..systems import block_model, feedback_model
 from .common import VerifyOptions
 
 __all__ = ["LoopSettings", "resolve_loop", "DEFAULT_SAMPLE_RATE_HZ", "hold_delay_for",
-           "plant_delay_after_hold"]
+           "plant_delay_after_hold", "exported_block"]
 
 DEFAULT_SAMPLE_RATE_HZ = 50e3
 
@@ -120,6 +120,33 @@ def _as_dtf(num: list[float], den: list[float], dt: float) -> DTf:
     return DTf(np.asarray(num, float) / d[0], d / d[0], dt)
 
 
+SECTIONS_RTOL = 1e-6  # num/den and second-order sections of one block agree this well
+
+
+def exported_block(name: str, block: DiscreteBlock, dt: float, notes: list[str]) -> DTf:
+    """A discrete block as it runs: its second-order sections (what the exported C header
+    and the simulation run), else (none given) its num/den. A num/den that departs from
+    the sections is said in ``notes``: an expanded polynomial of high order with roots
+    clustered near z = 1 does not hold them in double precision (and before issue 29 a
+    strictly proper block's sections were one sample early)."""
+    poly = _as_dtf(block.num, block.den, dt)
+    if not block.sos:
+        return poly
+    sections = SosDTf.from_sections(block.sos, dt)
+    w = 2 * np.pi * np.geomspace(1e-5, 0.4999, 400) / dt
+    ref = sections.response(w)
+    with np.errstate(all="ignore"):
+        rel = np.abs(poly.response(w) - ref) / np.maximum(np.abs(ref), 1e-300)
+    rel = np.where(np.isfinite(rel), rel, np.inf)
+    if np.max(rel) > SECTIONS_RTOL:
+        i = int(np.argmax(rel))
+        notes.append(f"block '{name}': its num/den differ from its second-order sections by "
+                     f"{100 * min(rel[i], 1e6):.3g} % at {w[i] / (2 * np.pi):.4g} Hz; the "
+                     "sections (what the exported C header runs) are what is verified and "
+                     "simulated")
+    return sections
+
+
 def _discretised(t: Tf, fs: float) -> DTf:
     """Tustin; a static gain stays a static gain (``discretize`` returns it as (z-1)/(z-1),
     whose cancelled pole at z = 1 would count as an integrator)."""
@@ -134,7 +161,8 @@ def resolve_loop(c: Controller, opts: VerifyOptions) -> LoopSettings:
     fs = _rate(c, opts, notes)
     cont = _continuous_blocks(c) if c.strategy != "iff" else {"feedback": feedback_model(c)}
     if c.discrete is not None:
-        blocks = {k: _as_dtf(b.num, b.den, 1.0 / fs) for k, b in c.discrete.blocks.items()}
+        blocks = {k: exported_block(k, b, 1.0 / fs, notes)
+                  for k, b in c.discrete.blocks.items()}
     else:
         blocks = {k: _discretised(t, fs) for k, t in cont.items()}
     missing = {"dob_q", "dob_q_inverse_plant", "feedforward"} & set(cont) - set(blocks)

@@ -27,7 +27,16 @@ from numpy.typing import NDArray
 
 from ..artefacts import Controller, HysteresisSettings, Plant, TrackingMetrics
 from ..errors import InputError
-from ..lti import ForceLoopPlant, StateSpace, Tf, c2d_ss, damping_loop_poles, discretize
+from ..lti import (
+    DTf,
+    ForceLoopPlant,
+    SosDTf,
+    StateSpace,
+    Tf,
+    c2d_ss,
+    damping_loop_poles,
+    discretize,
+)
 from ..lti.sampled import ZohPlant, zoh_plant, zoh_state_space
 from ..sim import (
     BoucWen,
@@ -46,8 +55,8 @@ from .metrics import tracking_record
 from .sampling import LoopSettings, plant_delay_after_hold
 
 __all__ = ["FeedbackRun", "exact_plants", "scenario", "simulate_feedback", "configurations",
-           "run_pid_batch", "iff_oversampling", "simulate_iff_loop", "continuous_errors",
-           "DIVERGENCE_SPANS", "hysteresis_settings"]
+           "run_form", "run_pid_batch", "iff_oversampling", "simulate_iff_loop",
+           "continuous_errors", "DIVERGENCE_SPANS", "hysteresis_settings"]
 
 Block = tuple[Any, Any]
 DIVERGENCE_SPANS = 1e3  # a run is stopped when |y| exceeds this many reference spans
@@ -77,9 +86,15 @@ def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:
                          disturbance_amplitude=opts.disturbance_amplitude, seed=opts.seed)
 
 
+def run_form(block: DTf) -> Any:
+    """A block as the simulation runs it: its second-order sections when it has them (what
+    the exported C code runs), else (num, den)."""
+    return np.asarray(block.sections) if isinstance(block, SosDTf) else (block.num, block.den)
+
+
 def configurations(loop: LoopSettings) -> dict[str, dict[str, Any]]:
     """pid, pid+ff, pid+ff+dob (as the blocks allow): the extra blocks of each."""
-    b = {k: (v.num, v.den) for k, v in loop.blocks.items()}
+    b = {k: run_form(v) for k, v in loop.blocks.items()}
     configs: dict[str, dict[str, Any]] = {"pid": {}}
     if "feedforward" in b:
         configs["pid+ff"] = {"feedforward": b["feedforward"]}
@@ -94,8 +109,8 @@ def run_pid_batch(dplant: DiscretePlant, sc: Scenario, loop: LoopSettings,
                   extra: dict[str, Any], hyst: BoucWen | None, sat: float | None,
                   noise: NDArray[np.float64] | None) -> SimResult:
     """One sampled closed-loop run of a batch of plants."""
-    fb = loop.blocks["feedback"]
-    return sim_pid(dplant, sc.r, sc.disturbance, feedback=(fb.num, fb.den), hysteresis=hyst,
+    return sim_pid(dplant, sc.r, sc.disturbance, feedback=run_form(loop.blocks["feedback"]),
+                   hysteresis=hyst,
                    saturation=sat, noise=noise,
                    computation_delay_samples=loop.computation_delay_samples,
                    divergence_limit=DIVERGENCE_SPANS * sc.span,
