@@ -29,6 +29,24 @@ UNITS: dict[str, tuple[str, float]] = {
     "rad": ("rad", 1.0),
     "mrad": ("rad", 1e-3),
     "urad": ("rad", 1e-6),
+    # further signal units of actuators and sensors beyond a positioning stage (a heater in W
+    # to a temperature in K, a pressure loop, a velocity or an angular-rate sensor, a torque)
+    "W": ("W", 1.0),
+    "mW": ("W", 1e-3),
+    "kW": ("W", 1e3),
+    "K": ("K", 1.0),
+    "mK": ("K", 1e-3),
+    "Pa": ("Pa", 1.0),
+    "kPa": ("Pa", 1e3),
+    "MPa": ("Pa", 1e6),
+    "m/s": ("m/s", 1.0),
+    "mm/s": ("m/s", 1e-3),
+    "um/s": ("m/s", 1e-6),
+    "m/s^2": ("m/s^2", 1.0),
+    "rad/s": ("rad/s", 1.0),
+    "mrad/s": ("rad/s", 1e-3),
+    "N*m": ("N*m", 1.0),
+    "mN*m": ("N*m", 1e-3),
     "Hz": ("Hz", 1.0),
     "kHz": ("Hz", 1e3),
     "s": ("s", 1.0),
@@ -37,11 +55,15 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 
 _ALIASES = {"µm": "um", "μm": "um", "micron": "um", "µrad": "urad", "μrad": "urad",
-            "µs": "us", "μs": "us", "hz": "Hz", "khz": "kHz", "v": "V", "mv": "mV"}
+            "µs": "us", "μs": "us", "hz": "Hz", "khz": "kHz", "v": "V", "mv": "mV",
+            "µm/s": "um/s", "μm/s": "um/s", "m/s2": "m/s^2", "m/s²": "m/s^2", "Nm": "N*m",
+            "N.m": "N*m", "N·m": "N*m", "mNm": "mN*m"}
 
 
 _KINDS = {"m": "a length", "V": "a voltage", "A": "a current", "N": "a force",
-          "rad": "an angle", "Hz": "a frequency", "s": "a time"}
+          "rad": "an angle", "Hz": "a frequency", "s": "a time", "W": "a power",
+          "K": "a temperature difference", "Pa": "a pressure", "m/s": "a velocity",
+          "m/s^2": "an acceleration", "rad/s": "an angular rate", "N*m": "a torque"}
 
 
 def parse_unit(unit: str, *, where: str = "unit", like: str | tuple[str, ...] | None = None
@@ -64,7 +86,9 @@ def parse_unit(unit: str, *, where: str = "unit", like: str | tuple[str, ...] | 
     raise InputError(lead + known, where=where)
 
 
-SIGNAL_UNITS = ("m", "V", "A", "N", "rad")  # what a measured input or output can be in
+# what a measured input or output can be in (SI; temperatures in K, as differences: no
+# offset unit such as degC, whose conversion is not a factor)
+SIGNAL_UNITS = ("m", "V", "A", "N", "rad", "W", "K", "Pa", "m/s", "m/s^2", "rad/s", "N*m")
 
 
 def si_unit(unit: str) -> str:

@@ -22,6 +22,7 @@ from .common import (
     fmt_sig,
     progress_bar,
     show,
+    with_flags,
 )
 
 _O = typer.Option
@@ -59,8 +60,11 @@ COMP_DELAY = _O(None, "--computation-delay-samples", help="Samples from measurem
 HOLD_DELAY = _O(None, "--hold-delay-s", help="Delay the plant model carries for the hold it "
                 "was identified through, s (default: the controller's design, else 0).")
 SCENARIO = _O(["sine"], "--scenario", help="sine, triangle, step, cutting (repeatable).")
-FREQUENCY = _O(100.0, "--frequency-hz", help="Scenario frequency, Hz.")
-AMPLITUDE = _O("5um", "--amplitude", help="Scenario amplitude, e.g. 5um.")
+FREQUENCY = _O(None, "--frequency-hz", help="Scenario frequency, Hz (default: 100, at most a "
+               "fifth of the crossover).")
+AMPLITUDE = _O(None, "--amplitude", help="Scenario amplitude in the plant's output unit, e.g. "
+               "5um (default: 5um for a length, else what one input unit gives; at most what "
+               "half the command limit gives).")
 DURATION = _O(None, "--duration-s", help="Simulated time, s (at most 10).")
 HYSTERESIS = _O(0.12, "--hysteresis", help="Bouc-Wen strength, fraction of span (0 = none).")
 SATURATION = _O(None, "--saturation", help="Command limit, plant input units (default 10 for V "
@@ -144,10 +148,10 @@ def _verify(a: dict[str, Any], plants: list[Path], controller: Path) -> None:
     art_t, json_t = declare_outputs(outs, a["output"] or "report.json", json_out=a["json_out"])
     junit_t = outs.declare(a["junit"], what="JUnit report") if a["junit"] is not None else None
     plot_dir = _declare_plots(outs, a["plots"], a["plot_format"])
-    opts = _options(a)
     ps = [load_artefact(p, "plant") for p in plants]
+    opts = _options(a, ps[0].units.output)
     c = load_artefact(controller, "controller")
-    req = _requirements(a, c)
+    req = _requirements(a, c, ps[0].units.output)
     if show(a["quiet"], a["json_out"]) and a["monte_carlo"]:
         console().print(f"verifying with {a['monte_carlo']} Monte-Carlo samples ...")
     with progress_bar(a["quiet"], a["json_out"]) as opts.progress:
@@ -169,13 +173,13 @@ def _verify(a: dict[str, Any], plants: list[Path], controller: Path) -> None:
         _set_plots(outs, plot_dir, result, a["plot_format"])
     outs.commit()
     if show(a["quiet"], a["json_out"]):
-        _summary(report, a["output"] or Path("report.json"))
+        _summary(report, a["output"] or Path("report.json"), ps[0].units.output)
     if not report.passed:
         _failures(report)
         raise typer.Exit(1)
 
 
-def _requirements(a: dict[str, Any], c: Any) -> Any:
+def _requirements(a: dict[str, Any], c: Any, unit: str) -> Any:
     from ..errors import InputError
     from ..units import parse_quantity
     from ..verify.requirements import load_requirements, requirements_from_specs
@@ -184,7 +188,7 @@ def _requirements(a: dict[str, Any], c: Any) -> Any:
         v = a[name]
         if v is None:
             return None
-        x = parse_quantity(v, default_unit="m", where="${" + name + "}")
+        x = parse_quantity(v, default_unit=unit, where="${" + name + "}")
         if not x > 0:  # named by its flag here (the limit's key carries a unit suffix)
             raise InputError(f"expected a positive, finite limit, found {v}",
                              where="${" + name + "}")
@@ -202,7 +206,8 @@ def _requirements(a: dict[str, Any], c: Any) -> Any:
                       inner_loop_margins=False if a["no_inner_loop_margins"] else None)
 
 
-def _options(a: dict[str, Any]) -> Any:
+def _options(a: dict[str, Any], unit: str) -> Any:
+    """The verification options; amplitude and noise in the plant's output ``unit``."""
     from ..units import parse_quantity
     from ..verify.common import VerifyOptions
     from ..verify.options import validate_options
@@ -211,9 +216,10 @@ def _options(a: dict[str, Any]) -> Any:
         use_frf=a["use_frf"], open_loop_unstable_poles=a["open_loop_unstable_poles"],
         open_loop_integrators=a["open_loop_integrators"],
         scenarios=tuple(a["scenario"]), frequency_hz=a["frequency_hz"],
-        amplitude=parse_quantity(a["amplitude"], default_unit="m", where="${amplitude}"),
+        amplitude=None if a["amplitude"] is None else parse_quantity(
+            a["amplitude"], default_unit=unit, where="${amplitude}"),
         duration_s=a["duration_s"], hysteresis=a["hysteresis"], saturation=a["saturation"],
-        noise_rms=parse_quantity(a["noise"], default_unit="m", where="${noise}"),
+        noise_rms=parse_quantity(a["noise"], default_unit=unit, where="${noise}"),
         sample_rate_hz=a["sample_rate_hz"],
         computation_delay_samples=a["computation_delay_samples"],
         hold_delay_s=a["hold_delay_s"], monte_carlo=a["monte_carlo"], seed=a["seed"])
@@ -271,7 +277,12 @@ def _loop_rows(t: Any, label: str, lp: Any) -> None:
               f"{dm_unit} / -")
 
 
-def _plant_table(pv: Any, title: str) -> Any:
+def _error_scale(unit: str) -> tuple[float, str]:
+    """Tracking errors on the terminal: um for a length, else the output's SI unit."""
+    return (1e6, "µm") if unit == "m" else (1.0, unit)
+
+
+def _plant_table(pv: Any, title: str, unit: str = "m") -> Any:
     from rich.markup import escape
     from rich.table import Table
 
@@ -288,23 +299,26 @@ def _plant_table(pv: Any, title: str) -> Any:
         t.add_row(f"-3 dB bandwidth ({name})", fmt_sig(cl.bandwidth_hz), "Hz")
     for name, by in m.tracking.items():
         for sc, v in by.items():
-            _tracking_row(t, name, sc, v)
+            _tracking_row(t, name, sc, v, unit)
     mc = m.monte_carlo
     if mc is not None:
         t.add_row("Monte-Carlo stable fraction", f"{mc.stable_fraction:.3f}", "")
         t.add_row("Monte-Carlo worst PM", fmt(mc.phase_margin_deg.worst, ".2f"), "deg")
         e = mc.tracking.max_abs_error_m.worst
-        t.add_row("Monte-Carlo worst max |error|", fmt(e * 1e6 if e else None, ".3f"), "µm")
+        k, shown = _error_scale(unit)
+        t.add_row("Monte-Carlo worst max |error|", fmt(e * k if e else None, ".3f"), shown)
     return t
 
 
-def _tracking_row(t: Any, name: str, sc: str, v: Any) -> None:
+def _tracking_row(t: Any, name: str, sc: str, v: Any, unit: str = "m") -> None:
     if v.diverged:
         t.add_row(f"max |error| ({name}, {sc})", "diverged", "")
         return
-    err = v.max_abs_error_m * 1e6 if v.max_abs_error_m is not None else None
+    k, shown = _error_scale(unit)
+    err = v.max_abs_error_m * k if v.max_abs_error_m is not None else None
     t.add_row(f"max |error| ({name}, {sc})",
-              f"{fmt(err, '.3f')} ({fmt(v.max_abs_error_pct, '.2f')} %)", "µm (% span)")
+              f"{fmt(err, '.3f' if unit == 'm' else '.4g')} "
+              f"({fmt(v.max_abs_error_pct, '.2f')} %)", f"{shown} (% span)")
     if v.step is not None:
         s = v.step
         ts = s.settling_time_s * 1e3 if s.settling_time_s is not None else None
@@ -313,11 +327,11 @@ def _tracking_row(t: Any, name: str, sc: str, v: Any) -> None:
                   f"% / ms ({s.settling_band_pct:g} % band)")
 
 
-def _summary(report: Any, output: Path) -> None:
+def _summary(report: Any, output: Path, unit: str = "m") -> None:
     out = console()
     s = report.settings
     for pv in report.plants:
-        out.print(_plant_table(pv, f"fts verify: {pv.name}"))
+        out.print(_plant_table(pv, f"fts verify: {pv.name}", unit))
     out.print(f"loop: {s.loop}, {fmt(s.sample_rate_hz, 'g')} Hz, "
               f"{s.computation_delay_samples} sample(s) of computation delay, hold delay "
               f"{s.hold_delay_s:g} s", markup=False)
@@ -334,5 +348,5 @@ def _summary(report: Any, output: Path) -> None:
         out.print(f"{'PASS' if c.passed else 'FAIL'} {c.name}{on}{gate}: {_value(c.value)} "
                   f"(limit {_value(c.limit)} {c.unit})".replace(" )", ")"), markup=False)
     for w in report.warnings:
-        out.print(f"warning: {w}", markup=False)
+        out.print(f"warning: {with_flags(w, verify_cmd)}", markup=False)
     out.print(f"{'PASSED' if report.passed else 'FAILED'}; wrote {output}")

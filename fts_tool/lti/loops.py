@@ -40,7 +40,8 @@ from .sampled import (
 from .tf import Tf, origin_poles, rhp_poles
 
 __all__ = ["PlantView", "LoopSpecs", "Violation", "LoopResult", "analyse_loop",
-           "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run"]
+           "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run",
+           "check_frf_asymptote"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -93,11 +94,16 @@ class PlantView:
     def of_frf(cls, freq_hz: Array, h: CArray, sample_rate_hz: float | None = None,
                computation_delay_samples: int = 0, integrators: int = 0,
                unstable_poles: int = 0, model: Tf | None = None) -> PlantView:
-        """A measured FRF (``model``, when given, only informs the grid and the counts)."""
-        return cls(model=model, freq_hz=np.asarray(freq_hz, float),
+        """A measured FRF (``model``, when given, only informs the grid and the counts).
+        Without a model the declared integrators must be the FRF's low-frequency asymptote
+        (:func:`check_frf_asymptote`)."""
+        view = cls(model=model, freq_hz=np.asarray(freq_hz, float),
                    h=np.asarray(h, complex), sample_rate_hz=sample_rate_hz,
                    computation_delay_samples=computation_delay_samples,
                    integrators=integrators, unstable_poles=unstable_poles, use_frf=True)
+        if model is None:
+            check_frf_asymptote(view)
+        return view
 
     @cached_property
     def model_view(self) -> PlantView:
@@ -204,6 +210,7 @@ class LoopResult:
     stable: bool
     unstable_closed_loop_poles: int | None
     violations: list[Violation] = field(default_factory=list)
+    undecided: str = ""  # why the stability could not be decided (then stable is False)
 
     @property
     def meets_specs(self) -> bool:
@@ -295,12 +302,95 @@ def _stability(k: Tf | DTf | InputLoop, view: PlantView,
     c_unstable, c_origin = _open_loop_counts(k)
     p_unstable = view.unstable_poles + c_unstable
     n_origin = view.integrators + c_origin
+    if view.use_frf:
+        w, values = _frf_closed_contour(k, view, w, values)
     if loop_fn is not None and not view.sampled:
         z = nyquist_count(loop_fn, w, open_loop_unstable=p_unstable, origin_poles=n_origin)
     else:
         z = nyquist_unstable_closed_loop_poles(values, w, open_loop_unstable=p_unstable,
                                                origin_poles=n_origin)
     return z == 0, z
+
+
+class _Undecided(Exception):
+    """The closed-loop stability cannot be decided from the data (an FRF's band)."""
+
+
+FRF_LOW_DECADES = 4  # how far below its first line an FRF's loop is extended for the count
+FRF_TOP_GAIN = 1.0  # |L| below which nothing above the last line can encircle -1
+FRF_ASYMPTOTE_DEG = 45.0  # how far the lowest line's phase may be from the integrators' one
+FRF_SLOPE_TOL = 0.5  # and its magnitude slope from theirs
+
+
+def _frf_closed_contour(k: Tf | DTf | InputLoop, view: PlantView, w: Array, values: CArray
+                        ) -> tuple[Array, CArray]:
+    """The Nyquist contour of a loop on a measured FRF, closed at both ends.
+
+    Below the first line the plant follows the asymptote its declared integrators give,
+    P(j w) = |P(j w0)| (w0/w)^n with the phase turning from the measured one to
+    -n 90 deg (mod 180) over two decades; the controller is known everywhere. That is the
+    plant the declared counts describe, and its count is an integer. Above the last line
+    nothing is added: with |L| < 1 there, 1 + L stays in the right half-plane. Undecided
+    (:class:`_Undecided`) when |L| >= 1 at the last line. The asymptote itself is checked
+    against the lowest lines by :func:`check_frf_asymptote`."""
+    lines = np.asarray(w, float)
+    top = abs(values[-1])
+    if top >= FRF_TOP_GAIN:
+        raise _Undecided(f"the loop gain at the FRF's highest line ({lines[-1] / (2 * np.pi):.4g}"
+                         f" Hz) is {top:.3g}: a Nyquist count on a measured FRF needs |L| < "
+                         f"{FRF_TOP_GAIN:g} there (what the loop does above it is not measured)")
+    w0 = float(lines[0])
+    ext = w0 * np.logspace(-FRF_LOW_DECADES, 0, 40 * FRF_LOW_DECADES, endpoint=False)
+    p0 = complex(view.response(np.array([w0]))[0])
+    n = view.integrators
+    dev = _asymptote_deviation(view)
+    ramp = np.clip(np.log10(ext / w0) / 2 + 1, 0.0, 1.0)  # 0 two decades down, 1 at w0
+    p_ext = abs(p0) * (w0 / ext) ** n * np.exp(1j * (np.angle(p0) - dev * (1 - ramp)))
+    l_ext = np.asarray(k.response(ext) * p_ext, dtype=complex)
+    return np.concatenate([ext, lines]), np.concatenate([l_ext, values])
+
+
+def _asymptote_deviation(view: PlantView) -> float:
+    """The phase (rad) between an FRF's lowest line and the asymptote its declared
+    integrators give (real times (j w)^-n: -n 90 deg, or 180 deg more for a negative gain,
+    e.g. a pole in the right half-plane), reduced to (-90, 90] deg."""
+    assert view.freq_hz is not None
+    p0 = complex(view.response(np.array([2 * np.pi * view.freq_hz[0]]))[0])
+    n = view.integrators
+    return float((np.angle(p0) + n * np.pi / 2 + np.pi / 2) % np.pi - np.pi / 2)
+
+
+def check_frf_asymptote(view: PlantView) -> None:
+    """Refuse an FRF whose lowest lines are not where its declared integrators dominate:
+    their magnitude slope more than 0.5 from -n (over a quarter decade at most), or their
+    phase more than 45 deg from -n 90 deg (mod 180). The Nyquist count closes the contour
+    below the lowest line with that asymptote (:func:`_frf_closed_contour`).
+
+    Raises
+    ------
+    InputError
+        Named ``${open_loop_integrators}``.
+    """
+    assert view.freq_hz is not None
+    lines = 2 * np.pi * view.freq_hz
+    n = view.integrators
+    last = max(1, int(np.searchsorted(lines, lines[0] * 10**0.25)) - 1)
+    pl = view.response(lines[[0, last]])
+    slope = float(np.log(abs(pl[1]) / abs(pl[0])) / np.log(lines[last] / lines[0]))
+    dev = np.degrees(_asymptote_deviation(view))
+    band = f"{view.freq_hz[0]:.4g}-{view.freq_hz[last]:.4g} Hz"
+    if abs(slope + n) > FRF_SLOPE_TOL:
+        found = f"|P| ~ f^{slope:.2f} over {band}"
+    elif abs(dev) > FRF_ASYMPTOTE_DEG:
+        found = (f"a phase of {np.degrees(np.angle(pl[0])):.0f} deg at "
+                 f"{view.freq_hz[0]:.4g} Hz, {abs(dev):.0f} deg from it")
+    else:
+        return
+    raise InputError(f"expected the FRF's lowest lines on the asymptote of the {n} pole(s) at "
+                     f"the origin declared (|P| ~ f^-{n}, phase {-90 * n} deg or 180 deg more), "
+                     f"with which the Nyquist count closes the loop below them; found {found}",
+                     where="${open_loop_integrators}",
+                     hint="give the FRF's integrators, or measure down to where they dominate")
 
 
 def _violations(m: Margins, specs: LoopSpecs) -> list[Violation]:
@@ -351,8 +441,13 @@ def analyse_loop(c: Tf | DTf | InputLoop, view: PlantView, omega: Array,
 
         wn = np.array([view.nyquist_rad_s])
         m = with_nyquist_crossing(m, complex(loop_fn(wn)[0]), float(wn[0]))
-    stable, n_unstable = _stability(c, view, None if view.use_frf else loop_fn, w, values)
-    return LoopResult(w, values, m, stable, n_unstable, _violations(m, specs or LoopSpecs()))
+    undecided = ""
+    try:
+        stable, n_unstable = _stability(c, view, None if view.use_frf else loop_fn, w, values)
+    except _Undecided as why:
+        stable, n_unstable, undecided = False, None, str(why)
+    return LoopResult(w, values, m, stable, n_unstable, _violations(m, specs or LoopSpecs()),
+                      undecided)
 
 
 class _Cached:

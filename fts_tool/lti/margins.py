@@ -169,6 +169,11 @@ class _Loop:
         ph = np.interp(lx, np.log(self.w), self.phase)
         return complex(np.exp(lm) * np.exp(1j * ph))
 
+    def near_magnitude(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """max |L| of the two grid points around each frequency of ``x``."""
+        i = np.clip(np.searchsorted(self.w, x), 1, self.w.size - 1)
+        return np.asarray(np.maximum(np.abs(self.L[i - 1]), np.abs(self.L[i])), dtype=float)
+
     def gain_crossings(self) -> NDArray[np.float64]:
         """Sign changes of log|L|, refined."""
         w, lm = self.w, self.logmag
@@ -221,7 +226,13 @@ def loop_margins(loop: LoopFn | ArrayLike, omega: ArrayLike) -> Margins:
                    for x in wc])
     pm = np.where(pm == -180.0, 180.0, pm)
     wp = lp.phase_crossings()
-    gms = np.array([1.0 / abs(lp.at(x)) for x in wp])
+    mags = np.array([abs(lp.at(x)) for x in wp])
+    # a zero on the axis (a notch with undamped zeros, placed at a plant mode) turns the
+    # phase by 180 deg as L passes through the origin: no crossing of the negative real axis
+    # (refined onto the zero, |L| may even round to exactly 0)
+    through_origin = mags <= 1e-9 * lp.near_magnitude(wp)
+    wp, mags = wp[~through_origin], mags[~through_origin]
+    gms = 1.0 / mags
     if gms.size:
         j = int(np.argmin(np.abs(np.log(gms))))
         gm, wgm = float(gms[j]), float(wp[j])

@@ -255,7 +255,9 @@ class Evaluation:
         out = []
         for label, r in zip(labels, self.results, strict=True):
             prefix = f"{label}: " if len(labels) > 1 else ""
-            if not r.stable:
+            if r.undecided:
+                out.append(f"{prefix}closed-loop stability undecided: {r.undecided}")
+            elif not r.stable:
                 out.append(f"{prefix}closed loop unstable")
             out += [prefix + v.describe() for v in r.violations]
         if not self.gain_ok:
@@ -327,6 +329,7 @@ class Stage:
     solve_time_s: float
     solver_status: str
     solver_iterations: int | None
+    solver: str = "CLARABEL"
 
 
 def _objective(problem: Problem) -> Array:
@@ -403,17 +406,18 @@ def lp_stage(problem: Problem, *, explain: bool = True) -> Stage:
     objective = _objective(problem)
     previous: Evaluation | None = None
     refined_whole = False
-    status, its = "", None
+    status, its, name = "", None, "CLARABEL"
     for refinement in range(MAX_GRID_REFINEMENTS + 1):
         ev = None
         for _ in range(MAX_CCP_ITERATIONS if problem.max_sensitivity else 1):
             rows = _rows(problem, previous)
             lp = solve_rows(rows, objective)
             x = check_lp(lp, rows, objective, _what(problem), explain=explain)
-            status, its = lp.status, lp.iterations
+            status, its, name = lp.status, lp.iterations, lp.solver
             if x[problem.structure.integral_index] <= 0:
-                raise InfeasibleError(f"the LP optimum has a non-positive integral gain for "
-                                      f"{_what(problem)}; relax the specs", where="tune")
+                raise InfeasibleError(f"the paper's LP has no design of {_what(problem)} "
+                                      "with a positive integral gain", where="tune",
+                                      hint="relax the specs")
             ev = evaluate(problem, x / problem.scale)
             previous = ev
             sens_ok = all(not any(v.spec == "max_sensitivity" for v in r.violations)
@@ -422,7 +426,8 @@ def lp_stage(problem: Problem, *, explain: bool = True) -> Stage:
                 break
         assert ev is not None
         if ev.feasible:
-            return Stage(ev, refinement + 1, refinement, time.perf_counter() - t0, status, its)
+            return Stage(ev, refinement + 1, refinement, time.perf_counter() - t0, status, its,
+                         name)
         refined_whole = _refine_grids(problem, ev, refined_whole) or refined_whole
     assert ev is not None
     broken = "; ".join(ev.violations([p.label for p in problem.plants]))

@@ -541,6 +541,38 @@ def _with_sampling_cost(err: InfeasibleError, problem: Problem, o: PidOptions
     return err
 
 
+def _with_structure_hint(err: InfeasibleError, plants: list[Plant], problem: Problem,
+                         o: PidOptions) -> InfeasibleError:
+    """A PID of Eq. 9 without filters that cannot meet the specs on a plant with lightly
+    damped modes above the crossover (a voice coil's flexible modes, which its derivative
+    lifts above 1/g_m): the message says whether the same PID with notches at those modes
+    (``auto_notch``) meets them, found by designing it."""
+    dp = problem.plants[0]
+    model = dp.view.model
+    if (o.auto_notch or o.notch_hz or o.lowpass_hz or o.structure != "pid"
+            or model is None or dp.specs.crossover_hz is None):
+        return err
+    modes = auto_notches(model, dp.specs.crossover_hz, o.notch_width)
+    if not modes:
+        return err
+    at = ", ".join(f"{f.frequency_hz:.4g}" for f in modes)
+    try:
+        other = _problem(plants, replace(o, auto_notch=True))
+        got = run_design(other, o.method, o.objective, o.max_sensitivity).final
+    except FtsError:
+        err.message += (f"; the plant's lightly damped modes at {at} Hz are what a PID cannot "
+                        "keep off -1, and notches at them (${auto_notch}) do not meet the "
+                        "specs either: try a roll-off (${lowpass_hz}) or lower "
+                        "${crossover_hz}")
+    else:
+        m = got.results[0].margins
+        err.message += (f"; a PID with notches at the plant's modes ({at} Hz, "
+                        f"${{auto_notch}}) meets them: ki {got.rho[1]:.4g}, lowest crossover "
+                        f"{m.crossover_hz:.4g} Hz")
+    err.args = (err.one_line(),)
+    return err
+
+
 def _design_record(problem: Problem, stages: DesignStages, o: PidOptions,
                    notes: list[str]) -> DesignRecord:
     plants = [PlantSpecs(plant=dp.label, gain_margin=float(dp.specs.gain_margin or 0),
@@ -581,6 +613,7 @@ def _synthesise(plants: list[Plant], o: PidOptions) -> PidDesign:
     try:
         stages = run_design(problem, o.method, o.objective, o.max_sensitivity)
     except InfeasibleError as err:
+        err = _with_structure_hint(err, plants, problem, o)
         raise _with_sampling_cost(err, problem, o) from None
     warnings += stages.warnings
     rho = stages.final.rho
@@ -653,7 +686,7 @@ def _artefact(plant: Plant, problem: Problem, stages: DesignStages, o: PidOption
         structure=s.record(rho), design=_design_record(problem, stages, o, notes),
         dob=dob.record if dob else None, feedforward=ff.record if ff else None,
         specs=specs,
-        solver=SolverRecord(name="CLARABEL", status=lp.solver_status,
+        solver=SolverRecord(name=lp.solver, status=lp.solver_status,
                             solve_time_s=lp.solve_time_s, iterations=lp.solver_iterations,
                             objective=float(rho[s.integral_index]),
                             grid_points=int(dp.omega.size)),

@@ -1,4 +1,5 @@
-"""The one place fts calls an LP solver: cvxpy + Clarabel, and HiGHS for small LPs in bulk.
+"""The one place fts calls an LP solver: cvxpy + Clarabel, and HiGHS for small LPs in bulk and
+where Clarabel stalls.
 
 Solver statuses are mapped once, here, into three groups: ``solution``, ``inaccurate`` and
 ``error`` (infeasible / unbounded / solver failure), as cvxpy itself does at its boundary.
@@ -72,7 +73,30 @@ def solve_lp(c: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float
         group = "error"
     value = None if x.value is None or group == "error" else np.asarray(x.value, float)
     obj = float(problem.value) if value is not None else None
-    return LpResult(value, status, group, solve_time, iters, obj)
+    out = LpResult(value, status, group, solve_time, iters, obj)
+    if group == "inaccurate" or (group == "error" and not status.startswith(
+            ("infeasible", "unbounded"))):
+        # an interior-point method can stall on rows that span many decades (a double
+        # integrator's loop over a wide grid); the simplex method settles the same LP
+        fallback = _highs(c, An, bn, maximize, status)
+        if fallback.group != "error" or fallback.status.startswith(("infeasible", "unbounded")):
+            return fallback
+    return out
+
+
+def _highs(c: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],
+           maximize: bool, first: str) -> LpResult:
+    """The LP by HiGHS (scipy's linprog), after Clarabel returned ``first``."""
+    from scipy.optimize import linprog
+
+    t0 = time.perf_counter()
+    res = linprog(-c if maximize else c, A_ub=A, b_ub=b, bounds=(None, None), method="highs")
+    wall = time.perf_counter() - t0
+    status = {0: "optimal", 2: "infeasible", 3: "unbounded"}.get(res.status, str(res.message))
+    ok = res.status == 0 and res.x is not None
+    x = np.asarray(res.x, float) if ok else None
+    return LpResult(x, f"{status} (Clarabel: {first})", "solution" if ok else "error", wall,
+                    int(res.nit or 0), float(c @ x) if x is not None else None, solver="HIGHS")
 
 
 def solve_small_lp(c: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float64],

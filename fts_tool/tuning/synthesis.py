@@ -169,6 +169,9 @@ def _phase_one(problem: Problem, error: InfeasibleError) -> Evaluation:
         shaped = shaped_start(problem)  # a conditionally stable loop the LP cannot certify
         if shaped is not None:
             return shaped
+        if problem.structure.kind == "pid":
+            error.message += "; no loop-shaping start meets the specs either"
+            error.args = (error.one_line(),)
         if best > 0:
             error.message += (f"; with the margins met, the refinement raised the lowest "
                               f"crossover to {best:.3g} of its spec at most")

@@ -135,14 +135,14 @@ def _stability_gates(m: VerifyMetrics, plant: str | None) -> list[Check]:
     return out
 
 
-def _simulation_gates(tag: str, v: TrackingMetrics, span: float, plant: str | None
-                      ) -> list[Check]:
+def _simulation_gates(tag: str, v: TrackingMetrics, span: float, plant: str | None,
+                      unit: str = "m") -> list[Check]:
     if v.diverged:
         return [_gate(f"divergence[{tag}]", True, False, "", False, plant,
                       "the simulated output left 1000 x the reference span")]
     out = [_gate(f"divergence[{tag}]", False, False, "", True, plant)]
     e = v.max_abs_error_m
-    out.append(_gate(f"error_within_span[{tag}]", e, span, "m", e is not None and e <= span,
+    out.append(_gate(f"error_within_span[{tag}]", e, span, unit, e is not None and e <= span,
                      plant, "max |error| against the reference span"))
     if v.saturated_fraction is not None:
         f = v.saturated_fraction
@@ -156,33 +156,33 @@ def _simulation_gates(tag: str, v: TrackingMetrics, span: float, plant: str | No
 
 
 def _tracking_checks(req: Requirements, m: VerifyMetrics, spans: dict[str, float],
-                     plant: str | None) -> list[Check]:
+                     plant: str | None, unit: str = "m") -> list[Check]:
     out: list[Check] = []
     full = m.full_configuration
     for sc_name, vals in m.tracking.get(full, {}).items():
         tag = f"{full}/{sc_name}"
         for key, metric in zip(SCENARIO_KEYS, ("max_abs_error_m", "rms_error_m"), strict=True):
             ch = limit_check(f"{metric.removesuffix('_m')}[{tag}]", getattr(vals, metric),
-                             req.scenario_limit(sc_name, key), "m", "max", plant=plant)
+                             req.scenario_limit(sc_name, key), unit, "max", plant=plant)
             if ch is not None:
                 out.append(ch)
         if sc_name == "step":
-            out += _step_checks(req, vals, tag, plant)
+            out += _step_checks(req, vals, tag, plant, unit)
     for name, by in m.tracking.items():
         for sc_name, vals in by.items():
-            out += _simulation_gates(f"{name}/{sc_name}", vals, spans[sc_name], plant)
+            out += _simulation_gates(f"{name}/{sc_name}", vals, spans[sc_name], plant, unit)
     return out
 
 
-def _step_checks(req: Requirements, v: TrackingMetrics, tag: str, plant: str | None
-                 ) -> list[Check]:
+def _step_checks(req: Requirements, v: TrackingMetrics, tag: str, plant: str | None,
+                 unit: str = "m") -> list[Check]:
     st = v.step
     band = req.scenario_limit("step", "settling_band_pct")
     values = {"overshoot_max_pct": (st.overshoot_pct if st else None, "%", "overshoot_pct"),
               "rise_time_max_s": (st.rise_time_s if st else None, "s", "rise_time_s"),
               "settling_time_max_s": (st.settling_time_s if st else None, "s",
                                       "settling_time_s"),
-              "steady_state_error_max": (st.steady_state_error if st else None, "m",
+              "steady_state_error_max": (st.steady_state_error if st else None, unit,
                                          "steady_state_error")}
     out = []
     for key in STEP_KEYS:
@@ -198,7 +198,8 @@ def _step_checks(req: Requirements, v: TrackingMetrics, tag: str, plant: str | N
 
 
 def plant_checks(req: Requirements, m: VerifyMetrics, spans: dict[str, float],
-                 plant: str | None = None) -> list[Check]:
-    """Every gate and every requirement that has a limit, in a fixed order."""
+                 plant: str | None = None, unit: str = "m") -> list[Check]:
+    """Every gate and every requirement that has a limit, in a fixed order; tracking errors
+    in the plant's output ``unit`` (their fields say ``_m``, the length case)."""
     return (_stability_gates(m, plant) + _loop_checks(req, m, plant)
-            + _tracking_checks(req, m, spans, plant))
+            + _tracking_checks(req, m, spans, plant, unit))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -11,12 +12,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..artefacts import Crossings, LoopMetrics, Plant, Report, Spread
+from ..errors import InputError
 from ..lti import Margins, Tf, frequency_grid
 from ..progress import Progress
 from ..sim import BoucWen, SimResult, calibrate_bouc_wen
 
 __all__ = ["VerifyOptions", "VerifyResult", "PlantResult", "DEFAULT_VARIATIONS", "finite",
-           "analysis_grid", "loop_metrics", "hysteresis_for", "saturation_for", "spread"]
+           "analysis_grid", "loop_metrics", "hysteresis_for", "saturation_for", "spread",
+           "scenario_options"]
 
 # relative half-ranges of the uniform Monte-Carlo variations
 DEFAULT_VARIATIONS: dict[str, Any] = {
@@ -38,8 +41,9 @@ class VerifyOptions:
         (default: what the controller's design record says it assumed, else 0).
     scenarios : tuple of str
         Reference profiles (:data:`fts_tool.sim.SCENARIOS`).
-    frequency_hz, amplitude : float
-        Scenario frequency (Hz) and amplitude (plant output units).
+    frequency_hz, amplitude : float, optional
+        Scenario frequency (Hz) and amplitude (plant output units); default (None) scaled to
+        each plant and controller (:func:`scenario_options`).
     duration_s : float, optional
         Simulated time; default per scenario.
     hysteresis : float
@@ -76,8 +80,8 @@ class VerifyOptions:
     open_loop_unstable_poles: int | None = None
     open_loop_integrators: int | None = None
     scenarios: tuple[str, ...] = ("sine",)
-    frequency_hz: float = 100.0
-    amplitude: float = 5e-6
+    frequency_hz: float | None = None
+    amplitude: float | None = None
     duration_s: float | None = None
     hysteresis: float = 0.12
     saturation: float | None = None
@@ -91,6 +95,18 @@ class VerifyOptions:
     seed: int = 0
     variations: dict[str, Any] = field(default_factory=lambda: dict(DEFAULT_VARIATIONS))
     progress: Progress | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def reference_frequency_hz(self) -> float:
+        """The scenario frequency, resolved (:func:`scenario_options`), Hz."""
+        assert self.frequency_hz is not None, "scenario_options resolves the frequency"
+        return float(self.frequency_hz)
+
+    @property
+    def reference_amplitude(self) -> float:
+        """The scenario amplitude, resolved (:func:`scenario_options`), output units."""
+        assert self.amplitude is not None, "scenario_options resolves the amplitude"
+        return float(self.amplitude)
 
 
 @dataclass
@@ -203,6 +219,70 @@ def loop_metrics(m: Margins, stable: bool, unstable_poles: int | None = None, *,
         closed_loop_stable=bool(stable), unstable_closed_loop_poles=unstable_poles)
 
 
+DEFAULT_FREQUENCY_HZ = 100.0  # FTS paper Fig. 7: 100 Hz ...
+DEFAULT_AMPLITUDE_M = 5e-6  # ... 5 um, at a 500 Hz crossover
+CROSSOVER_RATIO = 5.0  # the default reference lies at most this far below the crossover
+COMMAND_FRACTION = 0.5  # of the command limit the default reference may need
+MAX_LENGTH = 1.0  # m: a positioner's stroke is micrometres to millimetres
+
+
+def scenario_options(plant: Plant, opts: VerifyOptions, crossover_hz: float | None
+                     ) -> tuple[VerifyOptions, list[str]]:
+    """``opts`` with the scenario's frequency and amplitude resolved for one plant, and what
+    was assumed.
+
+    Unless given: the FTS paper's 100 Hz, at most a fifth of the controller's crossover spec
+    (its 100 Hz sine sits a fifth below its 500 Hz crossover; a thermal loop designed to
+    cross at 0.05 Hz gets 0.01 Hz); its 5 um for a length output, other outputs what one
+    input unit gives at that frequency; with the default command limit (10 V for a voltage
+    input) at most what half of it gives there, so the default scenario never saturates a
+    design that is fine. A length amplitude or noise above 1 m is refused.
+    """
+    notes: list[str] = []
+    f = opts.frequency_hz
+    if f is None:
+        f = DEFAULT_FREQUENCY_HZ
+        if crossover_hz and np.isfinite(crossover_hz) and crossover_hz / CROSSOVER_RATIO < f:
+            f = crossover_hz / CROSSOVER_RATIO
+            notes.append(f"scenario frequency {f:.4g} Hz: a fifth of the {crossover_hz:.4g} Hz "
+                         "crossover (the default 100 Hz lies above it; give ${frequency_hz})")
+    a = opts.amplitude
+    if a is None:
+        a, why = _default_amplitude(plant, opts, f)
+        if why:
+            notes.append(why)
+    if plant.units.output == "m":
+        for value, name in ((a, "amplitude"), (opts.noise_rms, "noise")):
+            if value > MAX_LENGTH:
+                raise InputError(f"expected a {name} of at most {MAX_LENGTH:g} m for a length "
+                                 f"output, found {value:g} m", where="${" + name + "}")
+    return dataclasses.replace(opts, frequency_hz=f, amplitude=a), notes
+
+
+def _default_amplitude(plant: Plant, opts: VerifyOptions, f: float) -> tuple[float, str]:
+    unit = plant.units.output
+    gain = None
+    if plant.model is not None:
+        from ..systems import plant_model
+
+        g = abs(complex(plant_model(plant).response_hz(np.array([f]))[0]))
+        gain = g if np.isfinite(g) and g > 0 else None
+    limit = saturation_for(plant, opts)
+    if unit == "m":
+        a, why = DEFAULT_AMPLITUDE_M, ""
+    else:
+        a = gain if gain is not None else 1.0
+        why = (f"scenario amplitude {a:.4g} {unit}: what one {plant.units.input} gives at "
+               f"{f:.4g} Hz (give ${{amplitude}})")
+    if (opts.saturation is None and limit is not None and gain is not None
+            and a / gain > COMMAND_FRACTION * limit):  # the default limit, not the user's
+        a = COMMAND_FRACTION * limit * gain
+        why = (f"scenario amplitude {a:.4g} {unit}: what half the {limit:g} {plant.units.input} "
+               f"command limit gives at {f:.4g} Hz, so the default scenario does not saturate "
+               "(give ${amplitude})")
+    return float(a), why
+
+
 def command_gain(model: Tf, opts: VerifyOptions) -> float:
     """|P| that turns the scenario's amplitude into the command it needs: the DC gain, or
     for a plant with poles at the origin (infinite DC gain) |P| at the scenario's frequency
@@ -210,7 +290,7 @@ def command_gain(model: Tf, opts: VerifyOptions) -> float:
     dc = abs(model.dc_gain())
     if np.isfinite(dc) and dc > 0:
         return float(dc)
-    at = abs(complex(model.at(np.array([2j * np.pi * opts.frequency_hz]))[0]))
+    at = abs(complex(model.at(np.array([2j * np.pi * opts.reference_frequency_hz]))[0]))
     return float(at) if np.isfinite(at) and at > 0 else 1.0
 
 
@@ -219,7 +299,7 @@ def hysteresis_for(opts: VerifyOptions, gain: float) -> BoucWen | None:
     :func:`command_gain`)."""
     if opts.hysteresis <= 0:
         return None
-    return calibrate_bouc_wen(opts.hysteresis, opts.amplitude / abs(gain))
+    return calibrate_bouc_wen(opts.hysteresis, opts.reference_amplitude / abs(gain))
 
 
 def saturation_for(plant: Plant, opts: VerifyOptions) -> float | None:

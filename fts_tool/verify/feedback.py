@@ -141,6 +141,10 @@ def plant_views(plant: Plant, c_cont: Tf, loop: LoopSettings, opts: VerifyOption
 def checked(res: LoopResult, what: str) -> LoopResult:
     """``res``, refused when its Nyquist count says the open loop's unstable poles are
     missing (an FRF cannot tell)."""
+    if res.undecided:
+        raise InputError(f"the {what}'s closed-loop stability cannot be decided: "
+                         f"{res.undecided}", where="${plant}: frf",
+                         hint="measure lower (or higher) lines, or give the plant a model")
     z = res.unstable_closed_loop_poles
     if z is not None and z < 0:
         raise InputError(f"the {what} encircles -1 the wrong way (Nyquist count {z}): the "

@@ -15,7 +15,6 @@ MAX_MONTE_CARLO = 10_000
 MAX_DURATION_S = 10.0  # simulated seconds; at 50 kHz that is 500 000 samples per run
 MAX_RATE_HZ = 1e8
 MAX_DELAY_SAMPLES = 100
-MAX_AMPLITUDE = 1.0  # m: a positioner's stroke is micrometres to millimetres
 
 
 def _finite(x: float) -> bool:
@@ -27,11 +26,11 @@ def validate_options(opts: VerifyOptions) -> None:
     checks = [
         (all(s in SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0, "scenario",
          f"unknown scenario in {list(opts.scenarios)}; expected {', '.join(SCENARIOS)}"),
-        (_finite(opts.frequency_hz) and opts.frequency_hz > 0, "frequency_hz",
-         f"expected a positive, finite frequency, found {opts.frequency_hz} Hz"),
-        (_finite(opts.amplitude) and 0 < opts.amplitude <= MAX_AMPLITUDE, "amplitude",
-         f"expected an amplitude in (0, {MAX_AMPLITUDE:g}] (output units, m), found "
-         f"{opts.amplitude:g}"),
+        (opts.frequency_hz is None or (_finite(opts.frequency_hz) and opts.frequency_hz > 0),
+         "frequency_hz", f"expected a positive, finite frequency, found {opts.frequency_hz} Hz"),
+        (opts.amplitude is None or (_finite(opts.amplitude) and 0 < opts.amplitude),
+         "amplitude", f"expected a positive, finite amplitude (output units), found "
+         f"{opts.amplitude}"),
         (opts.duration_s is None or (_finite(opts.duration_s)
                                      and 0 < opts.duration_s <= MAX_DURATION_S),
          "duration_s", f"expected a duration in (0, {MAX_DURATION_S:g}] s, found "
@@ -40,8 +39,8 @@ def validate_options(opts: VerifyOptions) -> None:
          f"expected a hysteresis strength in [0, 0.5), found {opts.hysteresis}"),
         (opts.saturation is None or (_finite(opts.saturation) and opts.saturation >= 0),
          "saturation", f"expected a non-negative command limit, found {opts.saturation}"),
-        (_finite(opts.noise_rms) and 0 <= opts.noise_rms <= MAX_AMPLITUDE, "noise",
-         f"expected a noise RMS in [0, {MAX_AMPLITUDE:g}] (output units, m), found "
+        (_finite(opts.noise_rms) and 0 <= opts.noise_rms, "noise",
+         f"expected a finite, non-negative noise RMS (output units), found "
          f"{opts.noise_rms:g}"),
         (0 <= opts.monte_carlo <= MAX_MONTE_CARLO, "monte_carlo",
          f"expected 0 to {MAX_MONTE_CARLO} Monte-Carlo samples, found {opts.monte_carlo}"),

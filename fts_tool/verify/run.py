@@ -15,13 +15,21 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from ..artefacts import Controller, Plant, Report, VerifyMetrics, VerifySettings, file_sha256
+from ..artefacts import (
+    Controller,
+    PidSpecs,
+    Plant,
+    Report,
+    VerifyMetrics,
+    VerifySettings,
+    file_sha256,
+)
 from ..artefacts.report import PlantVerification
 from ..errors import InputError
 from ..notices import records_warnings
 from .blocks import block_stability
 from .checks import plant_checks
-from .common import PlantResult, VerifyOptions, VerifyResult
+from .common import PlantResult, VerifyOptions, VerifyResult, scenario_options
 from .feedback import analyse_feedback
 from .iff import analyse_iff
 from .montecarlo import monte_carlo_feedback, monte_carlo_iff
@@ -62,6 +70,8 @@ class _PlantRun:
     result: PlantResult
     warnings: list[str]
     requirements: Requirements
+    options: VerifyOptions  # with the scenario resolved for this plant
+    unit: str = "m"  # the plant's output unit
 
 
 def _names(n: int, sources: Sequence[PathLike | None], names: Sequence[str] | None
@@ -161,7 +171,9 @@ def _one_plant(plant: Plant, name: str, c: Controller, req: Requirements,
 def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
                     opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
     fa = analyse_feedback(plant, c, loop, opts, name)
-    warnings = list(fa.warnings)
+    spec_fc = c.specs.crossover_hz if isinstance(c.specs, PidSpecs) else None
+    opts, notes = scenario_options(plant, opts, spec_fc or None)
+    warnings = list(fa.warnings) + notes
     run = None
     if opts.use_frf or plant.model is None:
         warnings.append("no parametric plant model: time-domain simulation skipped")
@@ -179,14 +191,16 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         saturation=run.saturation, hysteresis=run.hysteresis)
     result = PlantResult(name, fa.omega, fa.loop, fa.margins, fa.closed,
                          run.traces if run else {}, fa.continuous_omega, fa.continuous_loop)
-    return _PlantRun(name, metrics, run.spans if run else {}, settings, result, warnings, req)
+    return _PlantRun(name, metrics, run.spans if run else {}, settings, result, warnings, req,
+                     opts, plant.units.output)
 
 
 def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
                opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
+    opts, notes = scenario_options(plant, opts, None)
     ia = analyse_iff(plant, c, loop, opts,
                      req.scenario_limit("step", "settling_band_pct") or 2.0)
-    warnings = list(ia.warnings)
+    warnings = list(ia.warnings) + notes
     mc = monte_carlo_iff(plant, c, loop, opts, warnings) if opts.monte_carlo else None
     metrics = VerifyMetrics(
         loop=ia.loop_record, continuous_loop=ia.continuous_record,
@@ -201,7 +215,8 @@ def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         damped_dc_gain=ia.damped_dc_gain)
     result = PlantResult(name, ia.omega, ia.loop, ia.margins, ia.closed,
                          {"iff+pi": ia.traces}, ia.continuous_omega, ia.continuous_loop)
-    return _PlantRun(name, metrics, ia.spans, settings, result, warnings, req)
+    return _PlantRun(name, metrics, ia.spans, settings, result, warnings, req, opts,
+                     plant.units.output)
 
 
 def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: VerifyOptions,
@@ -213,7 +228,7 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
     blocks, block_warnings = block_stability(loop.blocks)
     warnings += block_warnings
     for r in runs:
-        own = plant_checks(r.requirements, r.metrics, r.spans, r.name)
+        own = plant_checks(r.requirements, r.metrics, r.spans, r.name, r.unit)
         checks += own
         plants.append(PlantVerification(name=r.name, passed=all(ch.passed for ch in own),
                                         metrics=r.metrics))
@@ -225,8 +240,8 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
         computation_delay_samples=loop.computation_delay_samples,
         hold_delay_s=loop.hold_delay_s, noise_rms=opts.noise_rms,
         **({} if not simulated else dict(
-            scenarios=list(opts.scenarios), frequency_hz=opts.frequency_hz,
-            amplitude=opts.amplitude, duration_s=opts.duration_s,
+            scenarios=list(opts.scenarios), frequency_hz=runs[0].options.frequency_hz,
+            amplitude=runs[0].options.amplitude, duration_s=opts.duration_s,
             **next(r.settings for r in runs if r.metrics.tracking))))
     report = Report(passed=all(ch.passed for ch in checks), checks=checks, plants=plants,
                     blocks=blocks, settings=settings, warnings=warnings)

@@ -81,8 +81,8 @@ def exact_plants(models: list[Tf] | list[ZohPlant], loop: LoopSettings) -> Discr
 
 def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:
     """The reference profile ``name`` sampled at ``fs``."""
-    return make_scenario(name, sample_rate_hz=fs, frequency_hz=opts.frequency_hz,
-                         amplitude=opts.amplitude, duration_s=opts.duration_s,
+    return make_scenario(name, sample_rate_hz=fs, frequency_hz=opts.reference_frequency_hz,
+                         amplitude=opts.reference_amplitude, duration_s=opts.duration_s,
                          disturbance_amplitude=opts.disturbance_amplitude, seed=opts.seed)
 
 
@@ -148,7 +148,8 @@ def simulate_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: Ver
     configs = configurations(loop)
     run = FeedbackRun(tracking={k: {} for k in configs}, traces={k: {} for k in configs},
                       saturation=sat,
-                      hysteresis=hysteresis_settings(opts, hyst, opts.amplitude / gain))
+                      hysteresis=hysteresis_settings(opts, hyst,
+                                                     opts.reference_amplitude / gain))
     for sc_name in opts.scenarios:
         sc = scenario(sc_name, loop.sample_rate_hz, opts)
         run.spans[sc_name] = sc.span

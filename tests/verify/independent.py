@@ -314,3 +314,46 @@ def meets(check: dict, gain_margin: float, phase_margin_deg: float,
     if crossover_hz is not None:
         ok &= bool(check["crossover_hz"] >= crossover_hz * (1 - tol))
     return bool(ok)
+
+
+def bilinear_section(num, den, fs: float, prewarp_hz: float | None = None):
+    """A continuous section num/den (degree <= 2) under s = k (z - 1)/(z + 1), k = 2 fs or
+    w1/tan(w1/(2 fs)) pre-warped at w1: (num_z, den_z), descending powers of z."""
+    k = (2 * np.pi * prewarp_hz / np.tan(np.pi * prewarp_hz / fs) if prewarp_hz
+         else 2.0 * fs)
+    num, den = np.atleast_1d(np.asarray(num, float)), np.atleast_1d(np.asarray(den, float))
+    n = max(num.size, den.size) - 1
+
+    def sub(p):
+        out = np.zeros(n + 1)
+        for i, a in enumerate(p[::-1]):  # a s^i = a k^i (z - 1)^i (z + 1)^(n - i)
+            term = np.array([a * k**i])
+            for _ in range(i):
+                term = np.polymul(term, [1.0, -1.0])
+            for _ in range(n - i):
+                term = np.polymul(term, [1.0, 1.0])
+            out += np.pad(term, (n + 1 - term.size, 0))  # polymul trims a zero term
+        return out
+
+    zn, zd = sub(num), sub(den)
+    return zn / zd[0], zd / zd[0]
+
+
+def tustin_controller(sections, fs: float, prewarp_hz: float | None) -> control.StateSpace:
+    """A controller given as continuous sections, each mapped by Tustin, in series."""
+    out = control.ss([], [], [], [[1.0]], 1.0 / fs)
+    for num, den in sections:
+        zn, zd = bilinear_section(num, den, fs, prewarp_hz)
+        out = block(zn, zd, 1.0 / fs) * out
+    return out
+
+
+def pid_sections(kp: float, ki: float, kd: float, pole_rad_s: float, notches=()):
+    """C(s) = kp + ki/s + kd W s/(s + W) (FTS paper Eq. 9) and notches (f_hz, zeta_zero,
+    zeta_pole), as continuous sections."""
+    w = pole_rad_s
+    out = [([kp + kd * w, kp * w + ki, ki * w], [1.0, w, 0.0])]
+    for f, zz, zp in notches:
+        wn = 2 * np.pi * f
+        out.append(([1.0, 2 * zz * wn, wn * wn], [1.0, 2 * zp * wn, wn * wn]))
+    return out
