@@ -28,9 +28,10 @@ FTS_PLANT = {
 }
 # The FTS paper's design settings: its LP (Eqs. 10-11) on its continuous loop, DOB and
 # feedforward cut-offs 800 Hz and 2 kHz (Sec. IV-B); fts's defaults differ (refined, sampled
-# loop, DOB cut-off chosen to keep the margins at the plant input).
+# loop, DOB cut-off chosen to keep the margins at the plant input). The paper's 800 Hz breaks
+# them (26 deg of phase margin at the plant input), which tune refuses unless accepted.
 PAPER_TUNE = {"method": "lp", "loop": "continuous", "dob_cutoff_hz": 800.0,
-              "ff_cutoff_hz": 2000.0}
+              "ff_cutoff_hz": 2000.0, "accept_dob_margins": True}
 # IFF paper, Sec. 5
 PHYS = {"mass_kg": 0.25, "flexure_stiffness_n_per_m": 300e6,
         "actuator_stiffness_n_per_m": 100e6, "damping_n_s_per_m": 10.0}

@@ -63,7 +63,7 @@ def test_fts3_contradicting_coefficients_refused():
     (lambda d: d["model"]["params"].update(f0_hz="fast"), "model.params.f0_hz"),
     (lambda d: d["model"]["params"].update(f0_hz=-3.0), "greater than 0"),
     (lambda d: d["units"].update(output="um"), "expected an SI unit"),
-    (lambda d: d["units"].update(output="parsec"), "expected an SI signal unit (m, V, A, N, rad, W,"),
+    (lambda d: d["units"].update(output="parsec"), "expected an SI signal unit (m, V, A, N, "),
 ])
 def test_invalid_plants_refused_with_one_line(mutate, needle):
     data = json.loads(json.dumps(FTS_PLANT))

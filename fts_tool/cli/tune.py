@@ -75,8 +75,9 @@ HOLD_DELAY = _O(None, "--hold-delay-s", help="Part of the model's delay due to t
 INTEGRATORS = _O(0, "--open-loop-integrators", help="Poles at s = 0 of an FRF-only plant.")
 OL_UNSTABLE = _O(0, "--open-loop-unstable-poles", help="Right-half-plane poles of an FRF-only "
                  "plant (its Nyquist count needs them; a model gives its own).")
-STRICT = _O(False, "--strict", help="Refuse (exit 1) a DOB whose loop at the plant input "
-            "breaks the margins, instead of a warning.")
+ACCEPT_DOB = _O(False, "--accept-dob-margins/--strict", help="Keep an explicit "
+                "--dob-cutoff-hz whose loop at the plant input breaks the margins (fts verify "
+                "fails it), with a warning; by default (--strict) it is refused, exit 1.")
 DOB = _O(None, "--dob-cutoff-hz", help="DOB Q cut-off, Hz (default: the highest up to "
          "800 Hz whose loop at the plant input keeps the margins).")
 NO_DOB = _O(False, "--no-dob", help="No disturbance observer.")
@@ -117,7 +118,7 @@ def tune_cmd(
     lowpass_hz: float = LOWPASS, lowpass_order: int = LOWPASS_ORDER, loop: str = LOOP,
     sample_rate_hz: float = RATE, computation_delay_samples: int = COMP_DELAY,
     hold_delay_s: float = HOLD_DELAY, open_loop_integrators: int = INTEGRATORS,
-    open_loop_unstable_poles: int = OL_UNSTABLE, strict: bool = STRICT,
+    open_loop_unstable_poles: int = OL_UNSTABLE, accept_dob_margins: bool = ACCEPT_DOB,
     dob_cutoff_hz: float | None = DOB, no_dob: bool = NO_DOB,
     ff_cutoff_hz: float | None = FF, no_ff: bool = NO_FF, grid_points: int = GRID,
     use_frf: bool = USE_FRF, discretization: str = DISCRETIZATION, damping: float = DAMPING,
@@ -155,7 +156,8 @@ def tune_cmd(
             lowpass_hz=lowpass_hz, lowpass_order=lowpass_order, loop=loop,
             sample_rate_hz=sample_rate_hz, computation_delay_samples=computation_delay_samples,
             hold_delay_s=hold_delay_s, open_loop_integrators=open_loop_integrators,
-            open_loop_unstable_poles=open_loop_unstable_poles, strict=strict,
+            open_loop_unstable_poles=open_loop_unstable_poles,
+            accept_dob_margins=accept_dob_margins,
             dob_cutoff_hz=None if no_dob else "auto" if dob_cutoff_hz is None else dob_cutoff_hz,
             ff_cutoff_hz=(None if no_ff else "auto" if ff_cutoff_hz is None else ff_cutoff_hz),
             grid_points=grid_points, use_frf=use_frf, discretization=discretization,
@@ -198,8 +200,8 @@ PID_ONLY = ("gain_margin", "crossover_hz", "derivative_pole_rad_s", "method", "o
             "max_sensitivity", "max_controller_gain", "controller_gain_above_hz", "structure",
             "laguerre_order", "laguerre_pole_hz", "notch_hz", "auto_notch", "notch_width",
             "lowpass_hz", "lowpass_order", "computation_delay_samples", "hold_delay_s",
-            "open_loop_integrators", "open_loop_unstable_poles", "strict", "dob_cutoff_hz",
-            "no_dob", "ff_cutoff_hz", "no_ff", "grid_points", "use_frf")
+            "open_loop_integrators", "open_loop_unstable_poles", "accept_dob_margins",
+            "dob_cutoff_hz", "no_dob", "ff_cutoff_hz", "no_ff", "grid_points", "use_frf")
 
 
 def _unused(strategy: str, no_dob: bool, no_ff: bool, classical: bool, use_frf: bool,
@@ -214,7 +216,8 @@ def _unused(strategy: str, no_dob: bool, no_ff: bool, classical: bool, use_frf: 
     out = {k: "with --strategy pid (an IFF option)" for k in IFF_ONLY}
     if no_dob:
         out["dob_cutoff_hz"] = "with --no-dob"
-        out["strict"] = "with --no-dob (it refuses a DOB)"
+        out["accept_dob_margins"] = ("with --no-dob (it and --strict decide on keeping an "
+                                     "explicit DOB)")
     if no_ff:
         out["ff_cutoff_hz"] = "with --no-ff"
     if not use_frf:

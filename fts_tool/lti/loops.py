@@ -41,7 +41,7 @@ from .tf import Tf, origin_poles, rhp_poles
 
 __all__ = ["PlantView", "LoopSpecs", "Violation", "LoopResult", "analyse_loop",
            "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run",
-           "check_frf_asymptote"]
+           "check_frf_asymptote", "sampled_nyquist_count"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -252,6 +252,57 @@ def nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array, *,
                                               origin_poles=origin_poles)
 
 
+SMALL_LOOP = 0.3  # |L| below which 1 + L cannot wind around the origin
+LONG_DELAY_SAMPLES = 60  # beyond it, a sampled loop's stability by the Nyquist count
+
+
+def sampled_nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array,
+                          nyquist_rad_s: float, *, open_loop_unstable: int = 0,
+                          origin_poles: int = 0, max_points: int = 400_000) -> int:
+    """Closed-loop poles outside the unit circle of a sampled loop by the Nyquist criterion
+    on z = e^{j w T}, 0 < w < pi/T, for a loop with a long delay (z^-d is exact in z; its
+    d states make the eigenvalues of the closed loop's state matrix cost O(d^3)).
+
+    The grid is refined until every step of arg(1 + L) is below pi/8 wherever |L| reaches
+    0.3 at either end, and |L| changes by less than a factor 2 per step wherever it reaches
+    0.05: where |L| < 0.3 on both sides (and, resolved, in between) 1 + L stays in the disc
+    |1 + L - 1| < 1 and its angle step is the principal one, however fast the delay's phase
+    winds there (a 1000-sample delay winds 500 times up to pi/T).
+
+    Raises
+    ------
+    InputError
+        The count is not an integer (the grid does not resolve the loop).
+    """
+    top = nyquist_rad_s * (1 - 1e-9)
+    w = np.asarray(omega, float)
+    w = w[w < top]
+    lo = float(w[0])
+    for _ in range(12):  # the integrators dominate at the bottom
+        if not origin_poles or abs(loop_fn(np.array([lo]))[0]) >= 1e4:
+            break
+        lo /= 10
+    w = np.unique(np.concatenate([w, np.geomspace(lo, top, 400), [top]]))
+    values = loop_fn(w)
+    for _ in range(40):
+        mag = np.abs(values)
+        g = 1.0 + values
+        big = np.maximum(mag[1:], mag[:-1])
+        turn = (np.abs(np.angle(g[1:] / g[:-1])) > np.pi / 8) & (big >= SMALL_LOOP)
+        jump = (np.abs(np.log(mag[1:] / np.maximum(mag[:-1], 1e-300))) > np.log(2.0)) & (
+            big >= 0.05)
+        bad = np.flatnonzero(turn | jump)
+        if bad.size == 0 or w.size > max_points:
+            break
+        mids = np.sqrt(w[bad] * w[bad + 1])
+        w = np.concatenate([w, mids])
+        order = np.argsort(w)
+        w = w[order]
+        values = np.concatenate([values, loop_fn(mids)])[order]
+    return nyquist_unstable_closed_loop_poles(values, w, open_loop_unstable=open_loop_unstable,
+                                              origin_poles=origin_poles)
+
+
 def _controller_ss(k: Tf | DTf | InputLoop) -> StateSpace:
     """The controller (or the controller seen at the plant input with a DOB) as the state
     space of its blocks (:func:`fts_tool.lti.sampled.controller_state_space`)."""
@@ -289,6 +340,16 @@ def _stability(k: Tf | DTf | InputLoop, view: PlantView,
     discrete = isinstance(k.c if isinstance(k, InputLoop) else k, DTf)
     if view.sampled and not view.use_frf and discrete:
         assert view.zoh is not None
+        delay = view.zoh.delay_samples + view.computation_delay_samples
+        if delay > LONG_DELAY_SAMPLES and loop_fn is not None:
+            try:
+                c_unstable, c_origin = _open_loop_counts(k)
+                n = sampled_nyquist_count(loop_fn, w, view.nyquist_rad_s,
+                                          open_loop_unstable=view.unstable_poles + c_unstable,
+                                          origin_poles=view.integrators + c_origin)
+                return n == 0, n
+            except InputError:  # the grid did not resolve it: the eigenvalues decide
+                pass
         ev = closed_loop_eigenvalues(_controller_ss(k), view.zoh,
                                      view.computation_delay_samples)
         n = int(np.sum(np.abs(ev) >= 1.0 - 1e-12))

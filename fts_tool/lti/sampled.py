@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .discrete import DTf, SosDTf, StateSpace, cascade_realise
-from .tf import Tf
+from .tf import Tf, trim
 
 __all__ = ["ZohPlant", "zoh_plant", "frf_zoh", "tustin_s", "tustin_dtf", "TustinDTf",
            "loop_response", "closed_loop_eigenvalues", "controller_state_space",
@@ -258,7 +258,7 @@ def dtf_state_space(block: DTf) -> StateSpace:
         for b, a in block.section_tfs():
             out = _series(out, dtf_state_space(DTf(b, a, block.dt)))
         return out
-    num = np.atleast_1d(np.asarray(block.num, float))
+    num = trim(np.atleast_1d(np.asarray(block.num, float)))  # leading zeros: scipy warns
     den = np.atleast_1d(np.asarray(block.den, float))
     if num.size > den.size:
         raise InputError("expected a proper discrete block", where="${controller}")

@@ -42,6 +42,7 @@ from ..notices import records_warnings
 from .blocks import discretize_blocks
 from .design import DesignPlant, Problem
 from .dob import DobParts, design_dob
+from .exported import exported_loop_warnings, feedforward_departure
 from .feedforward import FeedforwardParts, design_feedforward
 from .lp import Lines, constraint_lines
 from .plants import (
@@ -112,10 +113,12 @@ class PidOptions:
     loop at the plant input keeps the margins, no DOB if none does), ``ff_cutoff_hz``
     ("auto": the paper's 2000 Hz, at most 0.2 of the sample rate, and no feedforward when P_m
     is non-minimum phase, whose inverse is unstable; a number: that cut-off, refused on such
-    a P_m; None = none), ``dob_uncertainty`` (Proposition 1's bound), ``strict`` refuses a
-    DOB whose input loop breaks the margins (else a warning).
+    a P_m; None = none), ``dob_uncertainty`` (Proposition 1's bound). An explicit DOB
+    cut-off whose loop at the plant input breaks the margins, which verification fails, is
+    refused (an InfeasibleError) unless ``accept_dob_margins`` (then kept, with a warning).
     ``tracking_frequency_hz``/``tracking_amplitude``: the sine of the predicted tracking
-    error.
+    error (default: the FTS paper's 100 Hz, at most a fifth of the crossover spec; 5 um for
+    a length output, else what one input unit gives there).
     """
 
     gain_margin: float | Sequence[float] = 1.5
@@ -148,9 +151,9 @@ class PidOptions:
     dob_cutoff_hz: float | Literal["auto"] | None = "auto"
     ff_cutoff_hz: float | Literal["auto"] | None = "auto"
     dob_uncertainty: float = 0.2
-    strict: bool = False
-    tracking_frequency_hz: float = 100.0
-    tracking_amplitude: float = 5e-6
+    accept_dob_margins: bool = False
+    tracking_frequency_hz: float | None = None
+    tracking_amplitude: float | None = None
 
     @property
     def rate(self) -> float:
@@ -380,6 +383,27 @@ def _filters(dp: DesignPlant, o: PidOptions, crossover_hz: float) -> list[Any]:
     return out
 
 
+def _resolution(plants: list[Plant], problem: Problem, rho: NDArray[np.float64],
+                o: PidOptions) -> list[str]:
+    """The FRF-only plants' unresolved resonances, against the designed loop
+    (:func:`~fts_tool.tuning.plants.frf_resolution_warnings`)."""
+    out: list[str] = []
+    for i, p in enumerate(plants):
+        dp = next(d for d in problem.plants if d.label == plant_label(i, o.plant_labels))
+        c = problem.controller(rho, dp.view)
+
+        def loop_at(w: NDArray[np.float64], c: Any = c, dp: DesignPlant = dp
+                    ) -> NDArray[np.complex128]:
+            # lines beyond the designed band (above the Nyquist frequency) are not in the loop
+            inside = (w >= dp.omega[0]) & (w <= dp.omega[-1])
+            out = np.zeros(w.shape, complex)
+            out[inside] = c.response(w[inside]) * dp.view.response(w[inside])
+            return out
+
+        out += frf_resolution_warnings(p, dp.label, loop_at)
+    return out
+
+
 def _frf_notes(problem: Problem) -> list[str]:
     """What the Nyquist count of each FRF-only plant assumed (an FRF cannot tell)."""
     return [f"{dp.label}: an FRF cannot tell the plant's unstable poles; its Nyquist count "
@@ -410,10 +434,12 @@ def _dob_and_feedforward(problem: Problem, c: Tf, o: PidOptions, warnings: list[
         if broken:
             text = (f"the loop broken at the plant input with the DOB at {o.dob_cutoff_hz:g} Hz "
                     f"breaks the margins: {broken}")
-            if o.strict:
-                raise InfeasibleError(text, where="dob", hint="lower ${dob_cutoff_hz} or turn "
-                                      "the DOB off")
-            warnings.append(text + "; lower dob_cutoff_hz or turn the DOB off")
+            if not o.accept_dob_margins:
+                raise InfeasibleError(text, where="dob", hint="lower ${dob_cutoff_hz}, turn "
+                                      "the DOB off, or keep it knowingly "
+                                      "(${accept_dob_margins})")
+            warnings.append(text + " (accepted: verify holds the DOB loop to the margins "
+                            "and fails it); lower dob_cutoff_hz or turn the DOB off")
     return dob, _feedforward(pm, o, warnings, notes)
 
 
@@ -573,6 +599,24 @@ def _with_structure_hint(err: InfeasibleError, plants: list[Plant], problem: Pro
     return err
 
 
+TRACKING_HZ = 100.0  # FTS paper Fig. 7: a 100 Hz ...
+TRACKING_M = 5e-6  # ... 5 um sine, a fifth below its 500 Hz crossover
+
+
+def _tracking_sine(plant: Plant, problem: Problem, o: PidOptions) -> tuple[float, float]:
+    """The sine of the predicted tracking error: the options', else 100 Hz (at most a fifth
+    of the first plant's crossover spec) and 5 um (a length output) or what one input unit
+    gives at that frequency."""
+    fc = problem.plants[0].specs.crossover_hz
+    f = o.tracking_frequency_hz or min(TRACKING_HZ, (fc or 5 * TRACKING_HZ) / 5)
+    if o.tracking_amplitude:
+        return f, o.tracking_amplitude
+    if plant.units.output == "m" or problem.plants[0].view.model is None:
+        return f, TRACKING_M
+    gain = abs(complex(problem.plants[0].view.model.response_hz(np.array([f]))[0]))
+    return f, float(gain) if np.isfinite(gain) and gain > 0 else 1.0
+
+
 def _design_record(problem: Problem, stages: DesignStages, o: PidOptions,
                    notes: list[str]) -> DesignRecord:
     plants = [PlantSpecs(plant=dp.label, gain_margin=float(dp.specs.gain_margin or 0),
@@ -607,9 +651,6 @@ def _synthesise(plants: list[Plant], o: PidOptions) -> PidDesign:
                         "a Tustin block does not; the design and its check include it")
     problem = _problem(plants, o)
     warnings += _aliasing(problem)
-    if o.use_frf:
-        for i, p in enumerate(plants):
-            warnings += frf_resolution_warnings(p, plant_label(i, o.plant_labels))
     try:
         stages = run_design(problem, o.method, o.objective, o.max_sensitivity)
     except InfeasibleError as err:
@@ -625,6 +666,8 @@ def _synthesise(plants: list[Plant], o: PidOptions) -> PidDesign:
                               + "; ".join(final.violations([p.label for p in problem.plants])),
                               where="tune")
     c = problem.structure.tf(rho)
+    if o.use_frf:
+        warnings += _resolution(plants, problem, rho, o)
     notes = _frf_notes(problem)
     if problem.structure.sign < 0:
         notes.append("the plant's gain is negative at low frequency: the design runs on -P "
@@ -641,12 +684,17 @@ def _synthesise(plants: list[Plant], o: PidOptions) -> PidDesign:
     prewarp = dp.prewarp_hz if dp.view.sampled else (
         m.pm_frequency_hz if np.isfinite(m.pm_frequency_hz) else dp.specs.crossover_hz)
     artefact = _artefact(plants[0], problem, stages, o, c, dob, ff, prewarp, warnings, notes)
+    discrete = discretize_blocks(blocks, o.rate, o.discretization, prewarp_hz=prewarp)
+    exported = (exported_loop_warnings(problem, discrete, o.hold, o.accept_dob_margins)
+                if o.loop == "continuous" else [])
+    f_tr, a_tr = _tracking_sine(plants[0], problem, o)
+    departure = (feedforward_departure(ff.f, discrete, f_tr, o.discretization)
+                 if ff is not None else None)
     artefact = artefact.model_copy(update={
-        "discrete": discretize_blocks(blocks, o.rate, o.discretization,
-                                      prewarp_hz=prewarp),
+        "discrete": discrete,
+        "warnings": artefact.warnings + exported + ([departure] if departure else []),
         "predicted": predicted(problem, final, ff.f if ff else None,
-                               TrackingSine(frequency_hz=o.tracking_frequency_hz,
-                                            amplitude=o.tracking_amplitude,
+                               TrackingSine(frequency_hz=f_tr, amplitude=a_tr,
                                             pid_error_amplitude=0.0), prewarp)})
     spec = dp.specs
     lines = constraint_lines(float(spec.gain_margin or 1.5), float(spec.phase_margin_deg or 50))

@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..artefacts import Plant
-from ..errors import InputError
+from ..errors import InfeasibleError, InputError
 from ..lti import LoopSpecs, PlantView, Tf, frequency_grid, origin_poles, rhp_poles
 from ..systems import plant_model
 from .design import DesignPlant
 
-__all__ = ["LoopOptions", "design_plant", "plant_label", "frf_resolution_warnings"]
+__all__ = ["LoopOptions", "design_plant", "plant_label", "frf_resolution_warnings",
+           "unresolved_lines"]
 
 
 @dataclass(frozen=True)
@@ -127,20 +128,56 @@ def low_frequency_sign(dp: DesignPlant) -> float:
     return -1.0 if h.real < 0 else 1.0
 
 
-def frf_resolution_warnings(plant: Plant, label: str) -> list[str]:
-    """A measured FRF whose phase turns by more than 45 deg between adjacent lines has a
-    resonance narrower than its line spacing: without a model, the loop between those lines
-    is not checked."""
-    if plant.frf is None or plant.model is not None:
+FRF_STEP_DEG = 45.0  # a phase turn between adjacent lines beyond which a resonance is missed
+FRF_UNRESOLVED_GAIN = 0.01  # |L| at such lines beyond which the missed peak can matter
+
+
+def unresolved_lines(plant: Plant) -> list[tuple[int, float]]:
+    """(index of the lower line, phase turn in deg) of every pair of adjacent FRF lines
+    whose phase turns by more than :data:`FRF_STEP_DEG`: a resonance narrower than the line
+    spacing, whose peak between them the FRF does not show."""
+    if plant.frf is None:
         return []
-    f = np.asarray(plant.frf.freq_hz)
     h = np.asarray(plant.frf.re) + 1j * np.asarray(plant.frf.im)
     step = np.degrees(np.abs(np.angle(h[1:] / np.where(h[:-1] == 0, 1, h[:-1]))))
-    bad = np.flatnonzero(step > 45.0)
-    if bad.size == 0:
+    return [(int(i), float(step[i])) for i in np.flatnonzero(step > FRF_STEP_DEG)]
+
+
+def frf_resolution_warnings(plant: Plant, label: str,
+                            loop_at: Callable[[np.ndarray], np.ndarray] | None = None
+                            ) -> list[str]:
+    """An FRF-only plant whose phase turns by more than 45 deg between adjacent lines has a
+    resonance narrower than its line spacing: how high it peaks between them is not
+    measured. Where the designed loop's gain there (``loop_at``, a function of rad/s) is
+    at least 0.01 (a missed 40 dB peak brings it to 1), no loop can be certified on the
+    FRF: refused; elsewhere a warning.
+
+    Raises
+    ------
+    InfeasibleError
+        The loop gain at an unresolved resonance is not negligible.
+    """
+    if plant.frf is None or plant.model is not None:
         return []
-    i = int(bad[np.argmax(step[bad])])
-    return [f"{label}: the FRF's phase turns by {step[i]:.0f} deg between its lines at "
+    bad = unresolved_lines(plant)
+    if not bad:
+        return []
+    f = np.asarray(plant.frf.freq_hz)
+    if loop_at is not None:
+        for i, step in bad:
+            pair = f[[i, i + 1]]
+            gain = float(np.max(np.abs(loop_at(2 * np.pi * pair))))
+            if gain >= FRF_UNRESOLVED_GAIN:
+                raise InfeasibleError(
+                    f"the FRF's phase turns by {step:.0f} deg between its lines at "
+                    f"{pair[0]:.4g} and {pair[1]:.4g} Hz, a resonance narrower than the line "
+                    f"spacing, and the designed loop's gain there is {gain:.3g}: how high the "
+                    "resonance peaks between the lines is not measured, so no loop can be "
+                    "certified on this FRF", where=f"{label}: frf",
+                    hint="measure more lines there (three or more per half-power band) or "
+                         "give the plant a model")
+    i, step = max(bad, key=lambda b: b[1])
+    return [f"{label}: the FRF's phase turns by {step:.0f} deg between its lines at "
             f"{f[i]:.4g} and {f[i + 1]:.4g} Hz: a resonance narrower than the line spacing, "
-            "where the margins cannot be checked; measure more lines there or give the "
-            "plant a model"]
+            "where the loop gain is below 0.01; measure more lines there or give the plant "
+            "a model"]

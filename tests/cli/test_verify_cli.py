@@ -172,13 +172,18 @@ def issue_plant(tmp_path_factory):
 
 def test_dob_5k_design_tune_warns_verify_exit_1_naming_the_dob_loop_and_saturation(
         issue_plant):
-    """Issue 15 acceptance: fts tune --dob-cutoff-hz 5000 warns (the loop at the plant input
-    breaks the margins); fts verify exits 1 naming the DOB loop margin, and with one sample
-    of computation delay the saturation gate too."""
+    """Issue 15 acceptance: fts tune --dob-cutoff-hz 5000 refuses it (issue 24: the loop at
+    the plant input breaks the margins), and with --accept-dob-margins warns; fts verify
+    exits 1 naming the DOB loop margin, and with one sample of computation delay the
+    saturation gate too."""
     plant, d = issue_plant
     ctrl = d / "dob5k.json"
-    r = run_fts("tune", str(plant), *ISSUE_TUNE, "--hold-delay-s", "12.5e-6", "--method", "lp",
-                "--dob-cutoff-hz", "5000", "-o", str(ctrl))
+    args = ("tune", str(plant), *ISSUE_TUNE, "--hold-delay-s", "12.5e-6", "--method", "lp",
+            "--dob-cutoff-hz", "5000", "-o", str(ctrl))
+    r = run_fts(*args)
+    assert r.code == 1 and "plant input" in r.stderr and "--accept-dob-margins" in r.stderr
+    assert not ctrl.exists()
+    r = run_fts(*args, "--accept-dob-margins")
     assert r.code == 0, r.stderr
     assert "warning:" in r.stderr and "DOB" in r.stderr
     r = run_fts("verify", str(plant), str(ctrl), "-q", "-o", str(d / "r.json"))

@@ -166,14 +166,18 @@ def test_frf_of_150_lines_is_checked_between_its_lines():
     assert labels == ["plant 1", "plant 1 (model)"]
 
 
-def test_frf_without_model_warns_when_a_resonance_falls_between_lines():
+def test_frf_without_model_refused_when_a_resonance_falls_between_lines():
+    """Eq. 19's 3215 Hz mode (zeta 0.008, a 51 Hz half-power band) between lines 166 Hz
+    apart, where the designed loop's gain is about 3: how high the mode peaks between them
+    is not measured, so no loop is certified on the FRF (issue 24: a design had left with
+    PM 34.7 deg on the true plant)."""
     num, den, _ = _eq19()
     f = np.geomspace(10, 20e3, 150)
     h = Tf(num, den).response_hz(f)
     p = parse_artefact({"schema": "fts.plant/2", "frf": {
         "freq_hz": f.tolist(), "re": h.real.tolist(), "im": h.imag.tolist()}}, "plant")
-    d = tune_pid(p, use_frf=True, loop="continuous", method="lp", **NO_BLOCKS)
-    assert any("narrower than the line spacing" in w for w in d.artefact.warnings)
+    with pytest.raises(InfeasibleError, match="narrower than the line spacing.*loop's gain"):
+        tune_pid(p, use_frf=True, loop="continuous", method="lp", **NO_BLOCKS)
 
 
 def test_integrating_plant():
@@ -331,7 +335,9 @@ def test_published_multimodel_gains_are_eq11_at_their_own_l2_crossings():
     gains = np.array([d.pid.kp, d.pid.ki, d.pid.kd])
     np.testing.assert_allclose(gains, [0.4749, 0.06195, 0.6735], rtol=1e-2)
     np.testing.assert_allclose(EPFL_GAINS, [0.4749, 0.06195, 0.6735], rtol=2e-4)
-    assert not d.warnings  # the full Eq. 11 was feasible: nothing was dropped
+    # the full Eq. 11 was feasible: nothing was dropped (the delays of 1-5 s, 50000+ samples
+    # at the default 50 kHz, are too long for the exported loop's sampled check: said so)
+    assert all("not checked on the sampled loop" in w for w in d.warnings)
     # the true crossovers it reports are those of its own loops (independent check)
     for (num, den, delay), lc in zip(EPFL_PLANTS, d.design.stages[0].loops, strict=True):
         w = 2 * np.pi * np.geomspace(1e-5, 10, 200_000)
@@ -436,12 +442,13 @@ def test_default_dob_is_the_highest_cut_off_that_keeps_the_input_loop_margins():
     assert 100 < fc < 800
     assert any("DOB cut-off" in n for n in c.design.notes)
     _meets(_input_loop_sampled(c, num, den), 1.5, 50.0, 0.0)
-    above = tune_pid(plant, method="lp", dob_cutoff_hz=1.03 * fc).artefact
+    above = tune_pid(plant, method="lp", dob_cutoff_hz=1.03 * fc,
+                     accept_dob_margins=True).artefact
     assert any("plant input" in w for w in above.warnings)
     chk = _input_loop_sampled(above, num, den)
     assert chk.min_pm_deg < 50.0 or chk.worst_gm < 1.5
-    with pytest.raises(InfeasibleError, match="plant input"):
-        tune_pid(plant, method="lp", dob_cutoff_hz=1.03 * fc, strict=True)
+    with pytest.raises(InfeasibleError, match="plant input"):  # refused by default
+        tune_pid(plant, method="lp", dob_cutoff_hz=1.03 * fc)
 
 
 def test_default_dob_left_out_of_a_non_minimum_phase_plant():
@@ -581,8 +588,8 @@ def test_the_dob_keeps_the_margins_at_every_plants_input():
     for f0, zeta, g in family:
         w0 = 2 * np.pi * f0
         plants.append(([g], np.polymul([1.2e-4, 1], [1 / w0**2, 2 * zeta / w0, 1])))
-    d = tune_pid([_plant(n, dn) for n, dn in plants], loop="continuous", ff_cutoff_hz=None,
-                 strict=True).artefact
+    d = tune_pid([_plant(n, dn) for n, dn in plants], loop="continuous",
+                 ff_cutoff_hz=None).artefact
     assert d.dob is not None
     c, q, qip = (control.tf(b.num, b.den) for b in (d.feedback, d.dob.q, d.dob.q_inverse_plant))
     w = 2 * np.pi * np.geomspace(1, 1e6, 400_000)

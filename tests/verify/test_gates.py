@@ -192,7 +192,7 @@ def test_no_overflow_on_the_test_plants(scenario, fts_design):
 
     issue = issue_plant(TRUE_DELAY + HOLD)
     dob5k = tune_pid(issue, **SPEC, sample_rate_hz=FS40, dob_cutoff_hz=5000.0, method="lp",
-                     loop="continuous").artefact
+                     loop="continuous", accept_dob_margins=True).artefact
     iff = parse_artefact(IFF_PLANT, "plant")
     cases = [(*fts_design, VerifyOptions(scenarios=(scenario,))),
              (issue, dob5k, VerifyOptions(scenarios=(scenario,), hold_delay_s=HOLD,

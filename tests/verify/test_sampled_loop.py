@@ -118,7 +118,7 @@ def dob5k():
     """fts tune ... --dob-cutoff-hz 5000 on the issue's plant (the paper's continuous LP, as
     the issue found it)."""
     return tune_pid(plant(TRUE_DELAY + HOLD), **SPEC, sample_rate_hz=FS, dob_cutoff_hz=5000.0,
-                    method="lp", loop="continuous").artefact
+                    method="lp", loop="continuous", accept_dob_margins=True).artefact
 
 
 def test_dob_5k_design_fails_naming_the_dob_loop_and_saturation(dob5k):

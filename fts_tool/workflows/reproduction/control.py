@@ -132,8 +132,10 @@ def _designs() -> _Designs:
     plant = eq19_plant()
     # the paper's LP (Eqs. 10-11) on the paper's continuous loop with its DOB and feedforward
     # cut-offs (Sec. IV-B): not the refinement (the default method), not the sampled-loop
-    # design (the default loop), not the DOB cut-off fts would choose
-    lp = tune_pid(plant, method="lp", loop="continuous", dob_cutoff_hz=800.0, ff_cutoff_hz=2000.0)
+    # design (the default loop), not the DOB cut-off fts would choose (800 Hz breaks the
+    # margins at the plant input, which tune refuses unless accepted knowingly)
+    lp = tune_pid(plant, method="lp", loop="continuous", dob_cutoff_hz=800.0, ff_cutoff_hz=2000.0,
+                  accept_dob_margins=True)
     eq20 = eq20_controller(plant, lp.artefact)
     sweep: dict[str, dict[float, dict[str, float]]] = {"eq20": {}, "lp": {}}
     reports = {}
