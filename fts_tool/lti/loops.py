@@ -152,6 +152,7 @@ class PlantView:
         ph = np.interp(np.log(w), lx, np.unwrap(np.angle(self.h)))
         exact = np.searchsorted(lines, w)
         out = np.exp(mag + 1j * ph)
+        out = _resonant_interpolation(lines, self.h, w, out)
         hit = (exact < lines.size) & np.isclose(lines[np.minimum(exact, lines.size - 1)], w,
                                                 rtol=1e-12, atol=0.0)
         out[hit] = self.h[exact[hit]]
@@ -169,6 +170,56 @@ class PlantView:
         systems = [self.model] if self.model is not None else []
         return frequency_grid(lo, hi, n, systems, per_mode=per_mode, extra_hz=[
             x for x in (extra_hz or []) if lo < x < hi])
+
+
+FAST_TURN_DEG = 3.0  # phase turn between lines beyond which a resonance is interpolated
+
+
+def _cubic(x: Array, y: CArray, at: Array) -> CArray:
+    """Lagrange cubics through the four points of each row of (x, y), at ``at``."""
+    out = np.zeros(at.size, complex)
+    for j in range(4):
+        lj = np.ones(at.size)
+        for m in range(4):
+            if m != j:
+                lj = lj * (at - x[:, m]) / (x[:, j] - x[:, m])
+        out += lj * y[:, j]
+    return out
+
+
+def _resonant_interpolation(lines: Array, h: CArray, w: Array, out: CArray) -> CArray:
+    """``out`` (log-linear interpolation of the FRF ``h`` on ``lines``) with every point
+    between two lines whose phase turns by more than :data:`FAST_TURN_DEG` re-interpolated
+    by a cubic through the four lines around it, in linear frequency, of 1/H or of H:
+    near a lightly damped pole 1/H ~ (s^2 + 2 zeta w s + w^2)/k is a polynomial in s, which
+    the cubic holds exactly, and near a zero H is. Of the two, the one that predicts the
+    next line (or the one before) better. Log-linear interpolation misses a mode resolved
+    by four lines per half-power band by 3 %, which moved a crossover on the mode's circle
+    by 2 deg of phase margin."""
+    n = lines.size
+    if n < 5:
+        return out
+    turn = np.abs(np.angle(h[1:] / np.where(h[:-1] == 0, 1, h[:-1])))
+    i = np.clip(np.searchsorted(lines, w) - 1, 0, n - 2)  # interval of each point
+    sel = np.flatnonzero((turn[i] > np.radians(FAST_TURN_DEG)) & (i >= 1) & (i <= n - 3))
+    if sel.size == 0:
+        return out
+    k = i[sel]
+    idx = k[:, None] + np.arange(-1, 3)[None, :]  # the four lines i-1 .. i+2
+    probe = np.where(k + 3 <= n - 1, k + 3, k - 2)  # a fifth line, to choose by
+    x = lines[idx]
+    safe = np.where(h == 0, 1, h)
+    err = []
+    for y in (h, 1 / safe):
+        guess = _cubic(x, y[idx], lines[probe])
+        err.append(np.abs(guess - y[probe]) / np.maximum(np.abs(y[probe]), 1e-300))
+    inverse = err[1] < err[0]
+    y = np.where(inverse[:, None], 1 / safe[idx], h[idx])
+    est = _cubic(x, y, w[sel])
+    est = np.where(inverse, 1 / np.where(est == 0, 1, est), est)
+    res = out.copy()
+    res[sel] = est
+    return res
 
 
 @dataclass(frozen=True)
@@ -390,8 +441,9 @@ def _frf_closed_contour(k: Tf | DTf | InputLoop, view: PlantView, w: Array, valu
     Below the first line the plant follows the asymptote its declared integrators give,
     P(j w) = |P(j w0)| (w0/w)^n with the phase turning from the measured one to
     -n 90 deg (mod 180) over two decades; the controller is known everywhere. That is the
-    plant the declared counts describe, and its count is an integer. Above the last line
-    nothing is added: with |L| < 1 there, 1 + L stays in the right half-plane. Undecided
+    plant the declared counts describe, and its count is an integer. Above the last line,
+    with |L| < 1 there, 1 + L stays in the right half-plane and returns to the positive real
+    axis the short way (L is real at the Nyquist frequency, 0 at infinity). Undecided
     (:class:`_Undecided`) when |L| >= 1 at the last line. The asymptote itself is checked
     against the lowest lines by :func:`check_frf_asymptote`."""
     lines = np.asarray(w, float)
@@ -408,7 +460,10 @@ def _frf_closed_contour(k: Tf | DTf | InputLoop, view: PlantView, w: Array, valu
     ramp = np.clip(np.log10(ext / w0) / 2 + 1, 0.0, 1.0)  # 0 two decades down, 1 at w0
     p_ext = abs(p0) * (w0 / ext) ** n * np.exp(1j * (np.angle(p0) - dev * (1 - ramp)))
     l_ext = np.asarray(k.response(ext) * p_ext, dtype=complex)
-    return np.concatenate([ext, lines]), np.concatenate([l_ext, values])
+    # above the last line, with |L| < 1, 1 + L returns to the positive real axis (L real at
+    # the Nyquist frequency, or 0 at infinity) the short way: close it with L = 0
+    return (np.concatenate([ext, lines, [lines[-1] * (1 + 1e-9)]]),
+            np.concatenate([l_ext, values, [0.0]]))
 
 
 def _asymptote_deviation(view: PlantView) -> float:

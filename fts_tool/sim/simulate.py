@@ -74,12 +74,18 @@ class DiscreteFilter:
 
 @dataclass
 class DiscretePlant:
-    """x+ = A x + B v, y = C x + D v; arrays carry a leading batch axis."""
+    """x+ = A x + B v, y = C x + D v; arrays carry a leading batch axis.
+
+    ``input_delay`` whole samples between the input and v (the same for the batch), run by
+    :func:`simulate_pid` as a ring buffer: a long transport delay as states would make every
+    sample cost (n + d)^2 (a 1000-sample delay, 500 000 samples: 5e11 flops).
+    """
 
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     C: NDArray[np.float64]
     D: NDArray[np.float64]
+    input_delay: int = 0
 
     def output(self, x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         """y = C x + D v for the batch."""
@@ -103,8 +109,9 @@ class StateSpaceLike(Protocol):
     def D(self) -> float: ...  # noqa: N802, D102
 
 
-def stack_plants(models: Sequence[StateSpaceLike]) -> DiscretePlant:
-    """Batch of discrete SISO plants of equal order (e.g. from :func:`fts_tool.lti.c2d_ss`)."""
+def stack_plants(models: Sequence[StateSpaceLike], input_delay: int = 0) -> DiscretePlant:
+    """Batch of discrete SISO plants of equal order (e.g. from :func:`fts_tool.lti.c2d_ss`),
+    behind ``input_delay`` whole samples."""
     orders = {np.asarray(m.A).shape[0] for m in models}
     if len(orders) != 1:
         raise InputError(f"expected plants of equal order in a batch, found orders "
@@ -112,7 +119,7 @@ def stack_plants(models: Sequence[StateSpaceLike]) -> DiscretePlant:
     return DiscretePlant(np.array([m.A for m in models], float),
                          np.array([np.ravel(m.B) for m in models], float),
                          np.array([np.ravel(m.C) for m in models], float),
-                         np.array([float(m.D) for m in models]))
+                         np.array([float(m.D) for m in models]), int(input_delay))
 
 
 @dataclass
@@ -310,6 +317,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
     X = np.zeros((batch, N))
     h = np.zeros(batch)
     v_prev = np.zeros(batch)
+    ring = np.zeros((plant.input_delay, batch))  # the plant's inputs of the last d samples
     guard = _Guard(divergence_limit, batch)
     ys, us = np.full((batch, n), np.nan), np.full((batch, n), np.nan)
     all_alive, limit = True, divergence_limit
@@ -335,6 +343,9 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
             h = hysteresis.step(h, ua - v_prev)
         v_prev = ua
         p = ua - h + disturbance[k]
+        if ring.shape[0]:
+            slot = k % ring.shape[0]
+            p, ring[slot] = ring[slot].copy(), p
         Xn = np.matmul(M, X[:, :, None])[:, :, 0] + b_p * p[:, None] + b_r * r[k]
         if noise is not None:
             Xn += b_n * noise[:, k][:, None]

@@ -134,13 +134,19 @@ FRF_UNRESOLVED_GAIN = 0.01  # |L| at such lines beyond which the missed peak can
 
 def unresolved_lines(plant: Plant) -> list[tuple[int, float]]:
     """(index of the lower line, phase turn in deg) of every pair of adjacent FRF lines
-    whose phase turns by more than :data:`FRF_STEP_DEG`: a resonance narrower than the line
-    spacing, whose peak between them the FRF does not show."""
+    whose phase turns by more than :data:`FRF_STEP_DEG`, and by three times what the pairs
+    around it turn: a resonance narrower than the line spacing, whose peak between them the
+    FRF does not show (a delay turns the phase as fast between every pair, evenly)."""
     if plant.frf is None:
         return []
     h = np.asarray(plant.frf.re) + 1j * np.asarray(plant.frf.im)
     step = np.degrees(np.abs(np.angle(h[1:] / np.where(h[:-1] == 0, 1, h[:-1]))))
-    return [(int(i), float(step[i])) for i in np.flatnonzero(step > FRF_STEP_DEG)]
+    out = []
+    for i in np.flatnonzero(step > FRF_STEP_DEG):
+        around = np.concatenate([step[max(0, i - 4):max(0, i - 1)], step[i + 2:i + 5]])
+        if around.size == 0 or step[i] > 3 * float(np.median(around)):
+            out.append((int(i), float(step[i])))
+    return out
 
 
 def frf_resolution_warnings(plant: Plant, label: str,

@@ -37,6 +37,7 @@ PHASE_ONE_RATIOS = (0.8, 0.6, 0.4, 0.2)
 # basin of a much higher integral gain than the LP at the spec does.
 LADDER_RATIOS = (3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
 LADDER_GAIN = 1.5  # a second start must beat the LP's integral gain by this factor
+FRF_BACK_OFF = 20.0  # multiples of design.BACK_OFF a design on an FRF alone keeps inside
 
 
 @dataclass(frozen=True)
@@ -239,8 +240,12 @@ def _refined(problem: Problem, lp: Stage | None, lp_error: InfeasibleError | Non
         # the LP design itself must stay feasible under the back-off of the bound
         peak = _peak_sensitivity(lp.evaluation) * 1.001 if lp is not None else DEFAULT_MS
         problem.max_sensitivity = max(peak, DEFAULT_MS)
-    # the refinement's designs keep a hair inside every spec (design.BACK_OFF)
-    problem.accept_times, problem.line_times = 1.0, 2.0
+    # the refinement's designs keep a hair inside every spec (design.BACK_OFF); on an FRF
+    # alone, 1 % (0.4 deg of phase): its sampled loop has no aliasing and is interpolated
+    # between lines, which on a fine FRF of a piezo stage moved Ms by 0.45 %
+    times = FRF_BACK_OFF if any(dp.view.use_frf and dp.view.model is None
+                                for dp in problem.plants) else 1.0
+    problem.accept_times, problem.line_times = times, 2.0 * times
     if lp is None:
         assert lp_error is not None
         start = _phase_one(problem, lp_error)

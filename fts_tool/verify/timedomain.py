@@ -18,6 +18,7 @@ references, and loops that are not stable, have no continuous figure.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -65,18 +66,25 @@ DIVERGENCE_SPANS = 1e3  # a run is stopped when |y| exceeds this many reference 
 def exact_plants(models: list[Tf] | list[ZohPlant], loop: LoopSettings) -> DiscretePlant:
     """The exact sampled plants (ZOH equivalent with the delay line) of a batch (continuous
     models, or their ZOH equivalents already computed)."""
-    out = []
+    out, rings = [], set()
     for mdl in models:
         zp = mdl if isinstance(mdl, ZohPlant) else zoh_plant(
             mdl, loop.sample_rate_hz,
             plant_delay_after_hold(mdl, loop.hold_delay_s, loop.hold_from))
-        a, b, c, d = zoh_state_space(zp)
+        # one sample of the delay in the state space (it takes a feed-through D off the
+        # output), the rest a ring buffer in the simulation
+        ring = max(zp.delay_samples - 1, 0)
+        rings.add(ring)
+        a, b, c, d = zoh_state_space(dataclasses.replace(zp, delay_samples=zp.delay_samples
+                                                         - ring))
         if d != 0.0:
             raise InputError("the plant has direct feed-through and no delay: its sampled "
                              "output depends on the command of the same sample, which no "
                              "controller can compute", where="${plant}: model")
         out.append(StateSpace(a, b, c, d, loop.dt))
-    return stack_plants(out)
+    if len(rings) > 1:
+        raise InputError("expected plants of one delay in a batch", where="simulation")
+    return stack_plants(out, rings.pop())
 
 
 def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:

@@ -225,7 +225,8 @@ def poly_values(num, den, omega: np.ndarray, dt: float) -> np.ndarray:
 
 def loop_function(plant_d: control.StateSpace, blocks: dict, m: int, dob: bool):
     """L(omega) = z^-m P_d K: the feedback loop (dob=False) or the loop broken at the plant
-    input with the DOB, K = (C + Qi)/(1 - Q)."""
+    input with the DOB, K = (C + Qi)/(1 - Q). ``plant_d`` is the exact ZOH plant; a long
+    delay may be left out of it and put into ``m`` (z^-d is exact in z)."""
     dt = plant_d.dt
 
     def fn(omega: np.ndarray) -> np.ndarray:
@@ -275,7 +276,8 @@ def refined_margins(fn, fs: float, f_lo: float, mode_hz=(), n: int = 40_000) -> 
     return {"phase_margin_deg": min((abs(p) for p in pms), default=np.inf),
             "gain_margin": min(gms, key=lambda g: abs(np.log(g))) if gms else np.inf,
             "crossover_hz": min(wc) / (2 * np.pi) if wc else np.nan,
-            "crossovers_hz": [x / (2 * np.pi) for x in wc]}
+            "crossovers_hz": [x / (2 * np.pi) for x in wc],
+            "peak_sensitivity": float(1 / np.min(np.abs(1 + L)))}
 
 
 def recheck(sections, delay_s: float, controller: dict, *, hold_delay_s: float = 0.0,
@@ -290,13 +292,21 @@ def recheck(sections, delay_s: float, controller: dict, *, hold_delay_s: float =
     design = controller.get("design") or {}
     if m is None:
         m = int(design.get("computation_delay_samples", 0))
-    pd = exact_zoh(sections_ss(sections), max(delay_s - hold_delay_s, 0.0), fs)
+    cont = sections_ss(sections)
+    delay = max(delay_s - hold_delay_s, 0.0)
+    pd = exact_zoh(cont, delay, fs)
+    # for the frequency response the whole samples of the delay are z^-d, outside the
+    # state space (a 1000-sample register would make every solve 1000 x 1000)
+    whole = int(np.floor(delay * fs + 1e-9))
+    pf = exact_zoh(cont, delay - whole / fs, fs)
     lo = f_lo or fs * 1e-6
-    out = {"feedback": refined_margins(loop_function(pd, blocks, m, False), fs, lo, mode_hz)}
+    out = {"feedback": refined_margins(loop_function(pf, blocks, m + whole, False), fs, lo,
+                                       mode_hz)}
     out["feedback"]["radius"] = spectral_radius(
         closed_loop_matrix(pd, feedback_controller(blocks, pd.dt, dob=False), m))
     if "dob_q" in blocks:
-        out["dob"] = refined_margins(loop_function(pd, blocks, m, True), fs, lo, mode_hz)
+        out["dob"] = refined_margins(loop_function(pf, blocks, m + whole, True), fs, lo,
+                                     mode_hz)
         out["dob"]["radius"] = spectral_radius(
             closed_loop_matrix(pd, feedback_controller(blocks, pd.dt), m))
     if "feedforward" in blocks:
