@@ -172,7 +172,7 @@ class PlantView:
             x for x in (extra_hz or []) if lo < x < hi])
 
 
-FAST_TURN_DEG = 3.0  # phase turn between lines beyond which a resonance is interpolated
+FAST_TURN_DEG = 1.0  # phase turn between lines beyond which a resonance is interpolated
 
 
 def _cubic(x: Array, y: CArray, at: Array) -> CArray:

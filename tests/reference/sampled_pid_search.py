@@ -69,6 +69,8 @@ PLANTS = {
         "fs": 50e3, "gm": 1.5, "pm": 50.0, "fc": 500.0, "W": 5e4,
     },
 }
+# the same voice coil at a 50 Hz crossover, where a plain PID keeps the modes below 1/g
+PLANTS["voice_coil_50"] = dict(PLANTS["voice_coil"], fc=50.0)
 
 
 def _grid(p: dict, notch_hz=()) -> np.ndarray:
