@@ -276,6 +276,17 @@ def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
     return A, B, u[:n], u[n:]
 
 
+def _through_ring(ring: NDArray[np.float64], k: int, p: NDArray[np.float64]
+                  ) -> NDArray[np.float64]:
+    """The plant input of ``len(ring)`` samples ago (``p`` without a delay); ``p`` stored."""
+    if not ring.shape[0]:
+        return p
+    slot = k % ring.shape[0]
+    out = ring[slot].copy()
+    ring[slot] = p
+    return out
+
+
 def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDArray[np.float64],
                  *, feedback: Coefficients, feedforward: Coefficients | None = None,
                  dob: tuple[Coefficients, Coefficients] | None = None,
@@ -342,10 +353,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
         if hysteresis is not None:
             h = hysteresis.step(h, ua - v_prev)
         v_prev = ua
-        p = ua - h + disturbance[k]
-        if ring.shape[0]:
-            slot = k % ring.shape[0]
-            p, ring[slot] = ring[slot].copy(), p
+        p = _through_ring(ring, k, ua - h + disturbance[k])
         Xn = np.matmul(M, X[:, :, None])[:, :, 0] + b_p * p[:, None] + b_r * r[k]
         if noise is not None:
             Xn += b_n * noise[:, k][:, None]
