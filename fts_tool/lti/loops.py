@@ -25,14 +25,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from .discrete import DTf, discretize
+from .discrete import DTf, StateSpace, cascade_realise, discretize
 from .grid import frequency_grid
 from .margins import Margins, loop_margins, nyquist_unstable_closed_loop_poles
-from .sampled import ZohPlant, closed_loop_eigenvalues, frf_zoh, tustin_dtf, zoh_plant
-from .tf import Tf, closed_loop_den, is_hurwitz, origin_poles, rhp_poles
+from .sampled import (
+    ZohPlant,
+    closed_loop_eigenvalues,
+    controller_state_space,
+    feedback_matrix,
+    frf_zoh,
+    tustin_dtf,
+    zoh_plant,
+)
+from .tf import Tf, origin_poles, rhp_poles
 
 __all__ = ["PlantView", "LoopSpecs", "Violation", "LoopResult", "analyse_loop",
-           "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run"]
+           "nyquist_count", "InputLoop", "input_loop_controller", "controller_as_run",
+           "check_frf_asymptote", "sampled_nyquist_count"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -85,11 +94,16 @@ class PlantView:
     def of_frf(cls, freq_hz: Array, h: CArray, sample_rate_hz: float | None = None,
                computation_delay_samples: int = 0, integrators: int = 0,
                unstable_poles: int = 0, model: Tf | None = None) -> PlantView:
-        """A measured FRF (``model``, when given, only informs the grid and the counts)."""
-        return cls(model=model, freq_hz=np.asarray(freq_hz, float),
+        """A measured FRF (``model``, when given, only informs the grid and the counts).
+        Without a model the declared integrators must be the FRF's low-frequency asymptote
+        (:func:`check_frf_asymptote`)."""
+        view = cls(model=model, freq_hz=np.asarray(freq_hz, float),
                    h=np.asarray(h, complex), sample_rate_hz=sample_rate_hz,
                    computation_delay_samples=computation_delay_samples,
                    integrators=integrators, unstable_poles=unstable_poles, use_frf=True)
+        if model is None:
+            check_frf_asymptote(view)
+        return view
 
     @cached_property
     def model_view(self) -> PlantView:
@@ -138,6 +152,7 @@ class PlantView:
         ph = np.interp(np.log(w), lx, np.unwrap(np.angle(self.h)))
         exact = np.searchsorted(lines, w)
         out = np.exp(mag + 1j * ph)
+        out = _resonant_interpolation(lines, self.h, w, out)
         hit = (exact < lines.size) & np.isclose(lines[np.minimum(exact, lines.size - 1)], w,
                                                 rtol=1e-12, atol=0.0)
         out[hit] = self.h[exact[hit]]
@@ -155,6 +170,56 @@ class PlantView:
         systems = [self.model] if self.model is not None else []
         return frequency_grid(lo, hi, n, systems, per_mode=per_mode, extra_hz=[
             x for x in (extra_hz or []) if lo < x < hi])
+
+
+FAST_TURN_DEG = 1.0  # phase turn between lines beyond which a resonance is interpolated
+
+
+def _cubic(x: Array, y: CArray, at: Array) -> CArray:
+    """Lagrange cubics through the four points of each row of (x, y), at ``at``."""
+    out = np.zeros(at.size, complex)
+    for j in range(4):
+        lj = np.ones(at.size)
+        for m in range(4):
+            if m != j:
+                lj = lj * (at - x[:, m]) / (x[:, j] - x[:, m])
+        out += lj * y[:, j]
+    return out
+
+
+def _resonant_interpolation(lines: Array, h: CArray, w: Array, out: CArray) -> CArray:
+    """``out`` (log-linear interpolation of the FRF ``h`` on ``lines``) with every point
+    between two lines whose phase turns by more than :data:`FAST_TURN_DEG` re-interpolated
+    by a cubic through the four lines around it, in linear frequency, of 1/H or of H:
+    near a lightly damped pole 1/H ~ (s^2 + 2 zeta w s + w^2)/k is a polynomial in s, which
+    the cubic holds exactly, and near a zero H is. Of the two, the one that predicts the
+    next line (or the one before) better. Log-linear interpolation misses a mode resolved
+    by four lines per half-power band by 3 %, which moved a crossover on the mode's circle
+    by 2 deg of phase margin."""
+    n = lines.size
+    if n < 5:
+        return out
+    turn = np.abs(np.angle(h[1:] / np.where(h[:-1] == 0, 1, h[:-1])))
+    i = np.clip(np.searchsorted(lines, w) - 1, 0, n - 2)  # interval of each point
+    sel = np.flatnonzero((turn[i] > np.radians(FAST_TURN_DEG)) & (i >= 1) & (i <= n - 3))
+    if sel.size == 0:
+        return out
+    k = i[sel]
+    idx = k[:, None] + np.arange(-1, 3)[None, :]  # the four lines i-1 .. i+2
+    probe = np.where(k + 3 <= n - 1, k + 3, k - 2)  # a fifth line, to choose by
+    x = lines[idx]
+    safe = np.where(h == 0, 1, h)
+    err = []
+    for y in (h, 1 / safe):
+        guess = _cubic(x, y[idx], lines[probe])
+        err.append(np.abs(guess - y[probe]) / np.maximum(np.abs(y[probe]), 1e-300))
+    inverse = err[1] < err[0]
+    y = np.where(inverse[:, None], 1 / safe[idx], h[idx])
+    est = _cubic(x, y, w[sel])
+    est = np.where(inverse, 1 / np.where(est == 0, 1, est), est)
+    res = out.copy()
+    res[sel] = est
+    return res
 
 
 @dataclass(frozen=True)
@@ -196,6 +261,7 @@ class LoopResult:
     stable: bool
     unstable_closed_loop_poles: int | None
     violations: list[Violation] = field(default_factory=list)
+    undecided: str = ""  # why the stability could not be decided (then stable is False)
 
     @property
     def meets_specs(self) -> bool:
@@ -237,39 +303,210 @@ def nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array, *,
                                               origin_poles=origin_poles)
 
 
+SMALL_LOOP = 0.3  # |L| below which 1 + L cannot wind around the origin
+LONG_DELAY_SAMPLES = 60  # beyond it, a sampled loop's stability by the Nyquist count
+
+
+def sampled_nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array,
+                          nyquist_rad_s: float, *, open_loop_unstable: int = 0,
+                          origin_poles: int = 0, max_points: int = 400_000) -> int:
+    """Closed-loop poles outside the unit circle of a sampled loop by the Nyquist criterion
+    on z = e^{j w T}, 0 < w < pi/T, for a loop with a long delay (z^-d is exact in z; its
+    d states make the eigenvalues of the closed loop's state matrix cost O(d^3)).
+
+    The grid is refined until every step of arg(1 + L) is below pi/8 wherever |L| reaches
+    0.3 at either end, and |L| changes by less than a factor 2 per step wherever it reaches
+    0.05: where |L| < 0.3 on both sides (and, resolved, in between) 1 + L stays in the disc
+    |1 + L - 1| < 1 and its angle step is the principal one, however fast the delay's phase
+    winds there (a 1000-sample delay winds 500 times up to pi/T).
+
+    Raises
+    ------
+    InputError
+        The count is not an integer (the grid does not resolve the loop).
+    """
+    top = nyquist_rad_s * (1 - 1e-9)
+    w = np.asarray(omega, float)
+    w = w[w < top]
+    lo = float(w[0])
+    for _ in range(12):  # the integrators dominate at the bottom
+        if not origin_poles or abs(loop_fn(np.array([lo]))[0]) >= 1e4:
+            break
+        lo /= 10
+    w = np.unique(np.concatenate([w, np.geomspace(lo, top, 400), [top]]))
+    values = loop_fn(w)
+    for _ in range(40):
+        mag = np.abs(values)
+        g = 1.0 + values
+        big = np.maximum(mag[1:], mag[:-1])
+        turn = (np.abs(np.angle(g[1:] / g[:-1])) > np.pi / 8) & (big >= SMALL_LOOP)
+        jump = (np.abs(np.log(mag[1:] / np.maximum(mag[:-1], 1e-300))) > np.log(2.0)) & (
+            big >= 0.05)
+        bad = np.flatnonzero(turn | jump)
+        if bad.size == 0 or w.size > max_points:
+            break
+        mids = np.sqrt(w[bad] * w[bad + 1])
+        w = np.concatenate([w, mids])
+        order = np.argsort(w)
+        w = w[order]
+        values = np.concatenate([values, loop_fn(mids)])[order]
+    return nyquist_unstable_closed_loop_poles(values, w, open_loop_unstable=open_loop_unstable,
+                                              origin_poles=origin_poles)
+
+
+def _controller_ss(k: Tf | DTf | InputLoop) -> StateSpace:
+    """The controller (or the controller seen at the plant input with a DOB) as the state
+    space of its blocks (:func:`fts_tool.lti.sampled.controller_state_space`)."""
+    if isinstance(k, InputLoop):
+        return controller_state_space(k.c, k.q, k.q_inverse_plant)
+    return controller_state_space(k)
+
+
+def _open_loop_counts(k: Tf | DTf | InputLoop) -> tuple[int, int]:
+    """(unstable poles, poles at the origin or z = 1) of the controller, counted on its
+    state space (for a DOB: the blocks' own poles and the zeros of 1 - Q)."""
+    ss = _controller_ss(k)
+    ev = np.linalg.eigvals(ss.A) if ss.A.size else np.zeros(0, complex)
+    if ss.dt:
+        return (int(np.sum(np.abs(ev) > 1 + 1e-12)), int(np.sum(np.abs(ev - 1.0) < 1e-9)))
+    scale = np.maximum(1.0, np.abs(ev))
+    return (int(np.sum(ev.real > 1e-9 * scale)), int(np.sum(np.abs(ev) < 1e-9 * scale)))
+
+
 def _stability(k: Tf | DTf | InputLoop, view: PlantView,
                loop_fn: Callable[[Array], CArray] | None, w: Array, values: CArray
                ) -> tuple[bool, int | None]:
-    c = k.combined() if isinstance(k, InputLoop) else k
+    """Closed-loop stability: the eigenvalues of the interconnected state space (the
+    plant's exact ZOH equivalent, or its continuous realisation without a delay, and the
+    controller's blocks), else the Nyquist count (an FRF, a continuous delay)."""
     if view.use_frf and view.model is not None:
         # margins come from the measurement, stability from the model (the FRF's band
         # rarely reaches where |L| is small, which the Nyquist count needs)
         mv = view.model_view
 
         def model_loop(x: Array) -> CArray:
-            return np.asarray(c.response(x) * mv.response(x), dtype=complex)
+            return np.asarray(k.response(x) * mv.response(x), dtype=complex)
 
-        return _stability(c, mv, model_loop, w, model_loop(w))
-    if view.sampled and not view.use_frf and isinstance(c, DTf):
+        return _stability(k, mv, model_loop, w, model_loop(w))
+    discrete = isinstance(k.c if isinstance(k, InputLoop) else k, DTf)
+    if view.sampled and not view.use_frf and discrete:
         assert view.zoh is not None
-        ev = closed_loop_eigenvalues(c, view.zoh, view.computation_delay_samples)
+        delay = view.zoh.delay_samples + view.computation_delay_samples
+        if delay > LONG_DELAY_SAMPLES and loop_fn is not None:
+            try:
+                c_unstable, c_origin = _open_loop_counts(k)
+                n = sampled_nyquist_count(loop_fn, w, view.nyquist_rad_s,
+                                          open_loop_unstable=view.unstable_poles + c_unstable,
+                                          origin_poles=view.integrators + c_origin)
+                return n == 0, n
+            except InputError:  # the grid did not resolve it: the eigenvalues decide
+                pass
+        ev = closed_loop_eigenvalues(_controller_ss(k), view.zoh,
+                                     view.computation_delay_samples)
         n = int(np.sum(np.abs(ev) >= 1.0 - 1e-12))
         return n == 0, n
-    c_unstable = (int(np.sum(np.abs(c.poles()) > 1 + 1e-12)) if isinstance(c, DTf)
-                  else rhp_poles(c.den))
-    c_origin = (int(np.sum(np.abs(c.poles() - 1.0) < 1e-9)) if isinstance(c, DTf)
-                else origin_poles(c.den))
-    if (not view.sampled and not view.use_frf and isinstance(c, Tf) and view.model is not None
+    if (not view.sampled and not view.use_frf and not discrete and view.model is not None
             and view.model.delay_s == 0.0):
-        return bool(is_hurwitz(closed_loop_den(c, view.model))), None
+        p = cascade_realise(view.model)
+        poles = np.linalg.eigvals(feedback_matrix(p.A, p.B, p.C, p.D, _controller_ss(k)))
+        n = int(np.sum(poles.real >= 0.0))
+        return n == 0, n
+    c_unstable, c_origin = _open_loop_counts(k)
     p_unstable = view.unstable_poles + c_unstable
     n_origin = view.integrators + c_origin
+    if view.use_frf:
+        w, values = _frf_closed_contour(k, view, w, values)
     if loop_fn is not None and not view.sampled:
         z = nyquist_count(loop_fn, w, open_loop_unstable=p_unstable, origin_poles=n_origin)
     else:
         z = nyquist_unstable_closed_loop_poles(values, w, open_loop_unstable=p_unstable,
                                                origin_poles=n_origin)
     return z == 0, z
+
+
+class _Undecided(Exception):
+    """The closed-loop stability cannot be decided from the data (an FRF's band)."""
+
+
+FRF_LOW_DECADES = 4  # how far below its first line an FRF's loop is extended for the count
+FRF_TOP_GAIN = 1.0  # |L| below which nothing above the last line can encircle -1
+FRF_ASYMPTOTE_DEG = 45.0  # how far the lowest line's phase may be from the integrators' one
+FRF_SLOPE_TOL = 0.5  # and its magnitude slope from theirs
+
+
+def _frf_closed_contour(k: Tf | DTf | InputLoop, view: PlantView, w: Array, values: CArray
+                        ) -> tuple[Array, CArray]:
+    """The Nyquist contour of a loop on a measured FRF, closed at both ends.
+
+    Below the first line the plant follows the asymptote its declared integrators give,
+    P(j w) = |P(j w0)| (w0/w)^n with the phase turning from the measured one to
+    -n 90 deg (mod 180) over two decades; the controller is known everywhere. That is the
+    plant the declared counts describe, and its count is an integer. Above the last line,
+    with |L| < 1 there, 1 + L stays in the right half-plane and returns to the positive real
+    axis the short way (L is real at the Nyquist frequency, 0 at infinity). Undecided
+    (:class:`_Undecided`) when |L| >= 1 at the last line. The asymptote itself is checked
+    against the lowest lines by :func:`check_frf_asymptote`."""
+    lines = np.asarray(w, float)
+    top = abs(values[-1])
+    if top >= FRF_TOP_GAIN:
+        raise _Undecided(f"the loop gain at the FRF's highest line ({lines[-1] / (2 * np.pi):.4g}"
+                         f" Hz) is {top:.3g}: a Nyquist count on a measured FRF needs |L| < "
+                         f"{FRF_TOP_GAIN:g} there (what the loop does above it is not measured)")
+    w0 = float(lines[0])
+    ext = w0 * np.logspace(-FRF_LOW_DECADES, 0, 40 * FRF_LOW_DECADES, endpoint=False)
+    p0 = complex(view.response(np.array([w0]))[0])
+    n = view.integrators
+    dev = _asymptote_deviation(view)
+    ramp = np.clip(np.log10(ext / w0) / 2 + 1, 0.0, 1.0)  # 0 two decades down, 1 at w0
+    p_ext = abs(p0) * (w0 / ext) ** n * np.exp(1j * (np.angle(p0) - dev * (1 - ramp)))
+    l_ext = np.asarray(k.response(ext) * p_ext, dtype=complex)
+    # above the last line, with |L| < 1, 1 + L returns to the positive real axis (L real at
+    # the Nyquist frequency, or 0 at infinity) the short way: close it with L = 0
+    return (np.concatenate([ext, lines, [lines[-1] * (1 + 1e-9)]]),
+            np.concatenate([l_ext, values, [0.0]]))
+
+
+def _asymptote_deviation(view: PlantView) -> float:
+    """The phase (rad) between an FRF's lowest line and the asymptote its declared
+    integrators give (real times (j w)^-n: -n 90 deg, or 180 deg more for a negative gain,
+    e.g. a pole in the right half-plane), reduced to (-90, 90] deg."""
+    assert view.freq_hz is not None
+    p0 = complex(view.response(np.array([2 * np.pi * view.freq_hz[0]]))[0])
+    n = view.integrators
+    return float((np.angle(p0) + n * np.pi / 2 + np.pi / 2) % np.pi - np.pi / 2)
+
+
+def check_frf_asymptote(view: PlantView) -> None:
+    """Refuse an FRF whose lowest lines are not where its declared integrators dominate:
+    their magnitude slope more than 0.5 from -n (over a quarter decade at most), or their
+    phase more than 45 deg from -n 90 deg (mod 180). The Nyquist count closes the contour
+    below the lowest line with that asymptote (:func:`_frf_closed_contour`).
+
+    Raises
+    ------
+    InputError
+        Named ``${open_loop_integrators}``.
+    """
+    assert view.freq_hz is not None
+    lines = 2 * np.pi * view.freq_hz
+    n = view.integrators
+    last = max(1, int(np.searchsorted(lines, lines[0] * 10**0.25)) - 1)
+    pl = view.response(lines[[0, last]])
+    slope = float(np.log(abs(pl[1]) / abs(pl[0])) / np.log(lines[last] / lines[0]))
+    dev = np.degrees(_asymptote_deviation(view))
+    band = f"{view.freq_hz[0]:.4g}-{view.freq_hz[last]:.4g} Hz"
+    if abs(slope + n) > FRF_SLOPE_TOL:
+        found = f"|P| ~ f^{slope:.2f} over {band}"
+    elif abs(dev) > FRF_ASYMPTOTE_DEG:
+        found = (f"a phase of {np.degrees(np.angle(pl[0])):.0f} deg at "
+                 f"{view.freq_hz[0]:.4g} Hz, {abs(dev):.0f} deg from it")
+    else:
+        return
+    raise InputError(f"expected the FRF's lowest lines on the asymptote of the {n} pole(s) at "
+                     f"the origin declared (|P| ~ f^-{n}, phase {-90 * n} deg or 180 deg more), "
+                     f"with which the Nyquist count closes the loop below them; found {found}",
+                     where="${open_loop_integrators}",
+                     hint="give the FRF's integrators, or measure down to where they dominate")
 
 
 def _violations(m: Margins, specs: LoopSpecs) -> list[Violation]:
@@ -320,8 +557,13 @@ def analyse_loop(c: Tf | DTf | InputLoop, view: PlantView, omega: Array,
 
         wn = np.array([view.nyquist_rad_s])
         m = with_nyquist_crossing(m, complex(loop_fn(wn)[0]), float(wn[0]))
-    stable, n_unstable = _stability(c, view, None if view.use_frf else loop_fn, w, values)
-    return LoopResult(w, values, m, stable, n_unstable, _violations(m, specs or LoopSpecs()))
+    undecided = ""
+    try:
+        stable, n_unstable = _stability(c, view, None if view.use_frf else loop_fn, w, values)
+    except _Undecided as why:
+        stable, n_unstable, undecided = False, None, str(why)
+    return LoopResult(w, values, m, stable, n_unstable, _violations(m, specs or LoopSpecs()),
+                      undecided)
 
 
 class _Cached:

@@ -30,8 +30,10 @@ __all__ = ["DiscreteFilter", "DiscretePlant", "stack_plants", "simulate_pid",
            "simulate_iff", "SimResult"]
 
 
-# (num, den) of a discrete block, descending powers of z
-Coefficients = tuple[ArrayLike, ArrayLike]
+# a discrete block: (num, den), descending powers of z, or second-order sections, an (n, 6)
+# array of rows [b0, b1, b2, 1, a1, a2] (run in series, as the exported C code runs them)
+Polynomials = tuple[ArrayLike, ArrayLike]
+Coefficients = Polynomials | NDArray[np.float64]
 
 
 class DiscreteFilter:
@@ -72,12 +74,18 @@ class DiscreteFilter:
 
 @dataclass
 class DiscretePlant:
-    """x+ = A x + B v, y = C x + D v; arrays carry a leading batch axis."""
+    """x+ = A x + B v, y = C x + D v; arrays carry a leading batch axis.
+
+    ``input_delay`` whole samples between the input and v (the same for the batch), run by
+    :func:`simulate_pid` as a ring buffer: a long transport delay as states would make every
+    sample cost (n + d)^2 (a 1000-sample delay, 500 000 samples: 5e11 flops).
+    """
 
     A: NDArray[np.float64]
     B: NDArray[np.float64]
     C: NDArray[np.float64]
     D: NDArray[np.float64]
+    input_delay: int = 0
 
     def output(self, x: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
         """y = C x + D v for the batch."""
@@ -108,8 +116,9 @@ class StateSpaceLike(Protocol):
     def D(self) -> float: ...  # noqa: N802, D102
 
 
-def stack_plants(models: Sequence[StateSpaceLike]) -> DiscretePlant:
-    """Batch of discrete SISO plants of equal order (e.g. from :func:`fts_tool.lti.c2d_ss`)."""
+def stack_plants(models: Sequence[StateSpaceLike], input_delay: int = 0) -> DiscretePlant:
+    """Batch of discrete SISO plants of equal order (e.g. from :func:`fts_tool.lti.c2d_ss`),
+    behind ``input_delay`` whole samples."""
     orders = {np.asarray(m.A).shape[0] for m in models}
     if len(orders) != 1:
         raise InputError(f"expected plants of equal order in a batch, found orders "
@@ -117,7 +126,7 @@ def stack_plants(models: Sequence[StateSpaceLike]) -> DiscretePlant:
     return DiscretePlant(np.array([m.A for m in models], float),
                          np.array([np.ravel(m.B) for m in models], float),
                          np.array([np.ravel(m.C) for m in models], float),
-                         np.array([float(m.D) for m in models]))
+                         np.array([float(m.D) for m in models]), int(input_delay))
 
 
 @dataclass
@@ -195,6 +204,28 @@ def _filter_ss(num: ArrayLike, den: ArrayLike) -> tuple[NDArray[np.float64], ...
     return A, B, C, np.array(f.b0)
 
 
+def _block_ss(block: Coefficients) -> tuple[NDArray[np.float64], ...]:
+    """(A, B, C, D) of a block given as (num, den) (:func:`_filter_ss`) or as second-order
+    sections, connected in series (the powers of z common to a section's numerator and
+    denominator cancelled: a first-order section is written z (z - p))."""
+    if not (isinstance(block, np.ndarray) and block.ndim == 2):
+        num, den = block
+        return _filter_ss(num, den)
+    A, B, C, D = np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.array(1.0)
+    for row in block:
+        b, a = np.asarray(row[:3], float), np.asarray(row[3:], float)
+        while a.size > 1 and a[-1] == 0.0 and b[-1] == 0.0:
+            a, b = a[:-1], b[:-1]
+        a2, b2, c2, d2 = _filter_ss(b, a)
+        n1, n2 = A.shape[0], a2.shape[0]
+        big = np.zeros((n1 + n2, n1 + n2))
+        big[:n1, :n1], big[n1:, n1:] = A, a2
+        big[n1:, :n1] = np.outer(b2, C)
+        A, B = big, np.concatenate([B, b2 * D])
+        C, D = np.concatenate([d2 * C, c2]), d2 * D
+    return A, B, C, np.asarray(D)
+
+
 def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
                        dob: tuple[Coefficients, Coefficients] | None,
                        delay: int) -> tuple[NDArray[np.float64], ...]:
@@ -204,10 +235,11 @@ def _pid_controller_ss(feedback: Coefficients, feedforward: Coefficients | None,
     for u with Q's feed-through; then ``delay`` samples of computation delay. Returns
     (A, B, Cu, Du): z+ = A z + B [r, y_m], u_applied = Cu z + Du [r, y_m].
     """
-    blocks = [_filter_ss(*feedback)]
-    blocks.append(_filter_ss(*feedforward) if feedforward else _filter_ss([0.0], [1.0]))
+    blocks = [_block_ss(feedback)]
+    blocks.append(_block_ss(feedforward) if feedforward is not None
+                  else _filter_ss([0.0], [1.0]))
     if dob:
-        blocks += [_filter_ss(*dob[0]), _filter_ss(*dob[1])]
+        blocks += [_block_ss(dob[0]), _block_ss(dob[1])]
     sizes = [b[0].shape[0] for b in blocks]
     offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
     nk = int(offs[-1])
@@ -265,6 +297,17 @@ def _reference(rk: float, repetitive: Corrector | None, y: NDArray[np.float64],
     return rc, np.multiply.outer(rc, b_r)
 
 
+def _through_ring(ring: NDArray[np.float64], k: int, p: NDArray[np.float64]
+                  ) -> NDArray[np.float64]:
+    """The plant input of ``len(ring)`` samples ago (``p`` without a delay); ``p`` stored."""
+    if not ring.shape[0]:
+        return p
+    slot = k % ring.shape[0]
+    out = ring[slot].copy()
+    ring[slot] = p
+    return out
+
+
 def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDArray[np.float64],
                  *, feedback: Coefficients, feedforward: Coefficients | None = None,
                  dob: tuple[Coefficients, Coefficients] | None = None,
@@ -307,6 +350,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
     X = np.zeros((batch, N))
     h = np.zeros(batch)
     v_prev = np.zeros(batch)
+    ring = np.zeros((plant.input_delay, batch))  # the plant's inputs of the last d samples
     guard = _Guard(divergence_limit, batch)
     ys, us = np.full((batch, n), np.nan), np.full((batch, n), np.nan)
     all_alive, limit = True, divergence_limit
@@ -332,7 +376,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
         if hysteresis is not None:
             h = hysteresis.step(h, ua - v_prev)
         v_prev = ua
-        p = ua - h + disturbance[k]
+        p = _through_ring(ring, k, ua - h + disturbance[k])
         Xn = np.matmul(M, X[:, :, None])[:, :, 0] + b_p * p[:, None] + r_in
         if noise is not None:
             Xn += b_n * noise[:, k][:, None]
@@ -347,8 +391,8 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
 
 
 def simulate_iff(position: DiscretePlant, force: DiscretePlant, r: NDArray[np.float64],
-                 disturbance: NDArray[np.float64], *, tracking: Coefficients,
-                 iff: Coefficients,
+                 disturbance: NDArray[np.float64], *, tracking: Polynomials,
+                 iff: Polynomials,
                  hysteresis: BoucWen | None = None, saturation: float | None = None,
                  noise: NDArray[np.float64] | None = None, oversample: int = 1,
                  computation_delay_samples: int = 0, divergence_limit: float | None = None,

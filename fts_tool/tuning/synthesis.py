@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import FtsError, InfeasibleError, InputError
 from .design import Evaluation, Problem, Stage, evaluate, lp_stage
 from .refine import OBJECTIVES, objective_value, refine
+from .start import shaped_start
 
 __all__ = ["DesignStages", "run_design", "METHODS_PID", "OBJECTIVES", "DEFAULT_MS"]
 
@@ -36,6 +37,7 @@ PHASE_ONE_RATIOS = (0.8, 0.6, 0.4, 0.2)
 # basin of a much higher integral gain than the LP at the spec does.
 LADDER_RATIOS = (3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
 LADDER_GAIN = 1.5  # a second start must beat the LP's integral gain by this factor
+FRF_BACK_OFF = 20.0  # multiples of design.BACK_OFF a design on an FRF alone keeps inside
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,9 @@ def _second_refinement(problem: Problem, start: Evaluation, objective: str) -> S
 def _phase_one(problem: Problem, error: InfeasibleError) -> Evaluation:
     """When the LP is infeasible at the specs: the LP at lower crossover specs, then the
     refinement raising the crossover until every plant meets its own (a design the paper's
-    lines cannot certify may still meet the true specs)."""
+    lines cannot certify may still meet the true specs); failing that, a loop-shaping start
+    (:func:`~fts_tool.tuning.start.shaped_start`: a double integrator's loop is only
+    conditionally stable, which no line of Eq. 11 admits)."""
     specs = [dp.specs for dp in problem.plants]
     problem.paper_lines = False  # Eq. 11 also bounds the crossover from above; the specs do not
     best, climbed = 0.0, None
@@ -163,6 +167,12 @@ def _phase_one(problem: Problem, error: InfeasibleError) -> Evaluation:
         for dp, s in zip(problem.plants, specs, strict=True):
             dp.specs = s
     if climbed is None or best < 1.0:
+        shaped = shaped_start(problem)  # a conditionally stable loop the LP cannot certify
+        if shaped is not None:
+            return shaped
+        if problem.structure.kind == "pid":
+            error.message += "; no loop-shaping start meets the specs either"
+            error.args = (error.one_line(),)
         if best > 0:
             error.message += (f"; with the margins met, the refinement raised the lowest "
                               f"crossover to {best:.3g} of its spec at most")
@@ -230,8 +240,12 @@ def _refined(problem: Problem, lp: Stage | None, lp_error: InfeasibleError | Non
         # the LP design itself must stay feasible under the back-off of the bound
         peak = _peak_sensitivity(lp.evaluation) * 1.001 if lp is not None else DEFAULT_MS
         problem.max_sensitivity = max(peak, DEFAULT_MS)
-    # the refinement's designs keep a hair inside every spec (design.BACK_OFF)
-    problem.accept_times, problem.line_times = 1.0, 2.0
+    # the refinement's designs keep a hair inside every spec (design.BACK_OFF); on an FRF
+    # alone, 1 % (0.4 deg of phase): its sampled loop has no aliasing and is interpolated
+    # between lines, which on a fine FRF of a piezo stage moved Ms by 0.45 %
+    times = FRF_BACK_OFF if any(dp.view.use_frf and dp.view.model is None
+                                for dp in problem.plants) else 1.0
+    problem.accept_times, problem.line_times = times, 2.0 * times
     if lp is None:
         assert lp_error is not None
         start = _phase_one(problem, lp_error)

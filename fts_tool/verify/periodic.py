@@ -104,11 +104,14 @@ def periodic_frequency(c: Controller, opts: VerifyOptions) -> float:
         return float(opts.spindle_hz)
     if c.repetitive is not None:
         return float(c.repetitive.frequency_hz)
+    assert opts.frequency_hz is not None, "scenario_options resolves it first"
     return float(opts.frequency_hz)
 
 
 def periodic_scenario(c: Controller, fs: float, opts: VerifyOptions) -> PeriodicScenario:
-    """The periodic reference of ``opts`` sampled at ``fs``."""
+    """The periodic reference of ``opts`` (its amplitude resolved by
+    :func:`~fts_tool.verify.common.scenario_options`) sampled at ``fs``."""
+    assert opts.amplitude is not None, "scenario_options resolves it first"
     return make_periodic_scenario(sample_rate_hz=fs, frequency_hz=periodic_frequency(c, opts),
                                   revolutions=opts.revolutions, amplitude=opts.amplitude,
                                   harmonics=opts.harmonics, surface=opts.surface,

@@ -18,6 +18,7 @@ references, and loops that are not stable, have no continuous figure.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -27,7 +28,16 @@ from numpy.typing import NDArray
 
 from ..artefacts import Controller, HysteresisSettings, Plant, TrackingMetrics
 from ..errors import InputError
-from ..lti import ForceLoopPlant, StateSpace, Tf, c2d_ss, damping_loop_poles, discretize
+from ..lti import (
+    DTf,
+    ForceLoopPlant,
+    SosDTf,
+    StateSpace,
+    Tf,
+    c2d_ss,
+    damping_loop_poles,
+    discretize,
+)
 from ..lti.sampled import ZohPlant, zoh_plant, zoh_state_space
 from ..sim import (
     BoucWen,
@@ -46,8 +56,8 @@ from .metrics import tracking_record
 from .sampling import LoopSettings, plant_delay_after_hold
 
 __all__ = ["FeedbackRun", "exact_plants", "scenario", "simulate_feedback", "configurations",
-           "run_pid_batch", "iff_oversampling", "simulate_iff_loop", "continuous_errors",
-           "DIVERGENCE_SPANS", "hysteresis_settings"]
+           "run_form", "run_pid_batch", "iff_oversampling", "simulate_iff_loop",
+           "continuous_errors", "DIVERGENCE_SPANS", "hysteresis_settings"]
 
 Block = tuple[Any, Any]
 DIVERGENCE_SPANS = 1e3  # a run is stopped when |y| exceeds this many reference spans
@@ -56,30 +66,43 @@ DIVERGENCE_SPANS = 1e3  # a run is stopped when |y| exceeds this many reference 
 def exact_plants(models: list[Tf] | list[ZohPlant], loop: LoopSettings) -> DiscretePlant:
     """The exact sampled plants (ZOH equivalent with the delay line) of a batch (continuous
     models, or their ZOH equivalents already computed)."""
-    out = []
+    out, rings = [], set()
     for mdl in models:
         zp = mdl if isinstance(mdl, ZohPlant) else zoh_plant(
             mdl, loop.sample_rate_hz,
             plant_delay_after_hold(mdl, loop.hold_delay_s, loop.hold_from))
-        a, b, c, d = zoh_state_space(zp)
+        # one sample of the delay in the state space (it takes a feed-through D off the
+        # output), the rest a ring buffer in the simulation
+        ring = max(zp.delay_samples - 1, 0)
+        rings.add(ring)
+        a, b, c, d = zoh_state_space(dataclasses.replace(zp, delay_samples=zp.delay_samples
+                                                         - ring))
         if d != 0.0:
             raise InputError("the plant has direct feed-through and no delay: its sampled "
                              "output depends on the command of the same sample, which no "
                              "controller can compute", where="${plant}: model")
         out.append(StateSpace(a, b, c, d, loop.dt))
-    return stack_plants(out)
+    if len(rings) > 1:
+        raise InputError("expected plants of one delay in a batch", where="simulation")
+    return stack_plants(out, rings.pop())
 
 
 def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:
     """The reference profile ``name`` sampled at ``fs``."""
-    return make_scenario(name, sample_rate_hz=fs, frequency_hz=opts.frequency_hz,
-                         amplitude=opts.amplitude, duration_s=opts.duration_s,
+    return make_scenario(name, sample_rate_hz=fs, frequency_hz=opts.reference_frequency_hz,
+                         amplitude=opts.reference_amplitude, duration_s=opts.duration_s,
                          disturbance_amplitude=opts.disturbance_amplitude, seed=opts.seed)
+
+
+def run_form(block: DTf) -> Any:
+    """A block as the simulation runs it: its second-order sections when it has them (what
+    the exported C code runs), else (num, den)."""
+    return np.asarray(block.sections) if isinstance(block, SosDTf) else (block.num, block.den)
 
 
 def configurations(loop: LoopSettings) -> dict[str, dict[str, Any]]:
     """pid, pid+ff, pid+ff+dob (as the blocks allow): the extra blocks of each."""
-    b = {k: (v.num, v.den) for k, v in loop.blocks.items()}
+    b = {k: run_form(v) for k, v in loop.blocks.items()}
     configs: dict[str, dict[str, Any]] = {"pid": {}}
     if "feedforward" in b:
         configs["pid+ff"] = {"feedforward": b["feedforward"]}
@@ -94,8 +117,8 @@ def run_pid_batch(dplant: DiscretePlant, sc: Scenario, loop: LoopSettings,
                   extra: dict[str, Any], hyst: BoucWen | None, sat: float | None,
                   noise: NDArray[np.float64] | None) -> SimResult:
     """One sampled closed-loop run of a batch of plants."""
-    fb = loop.blocks["feedback"]
-    return sim_pid(dplant, sc.r, sc.disturbance, feedback=(fb.num, fb.den), hysteresis=hyst,
+    return sim_pid(dplant, sc.r, sc.disturbance, feedback=run_form(loop.blocks["feedback"]),
+                   hysteresis=hyst,
                    saturation=sat, noise=noise,
                    computation_delay_samples=loop.computation_delay_samples,
                    divergence_limit=DIVERGENCE_SPANS * sc.span,
@@ -133,7 +156,8 @@ def simulate_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: Ver
     configs = configurations(loop)
     run = FeedbackRun(tracking={k: {} for k in configs}, traces={k: {} for k in configs},
                       saturation=sat,
-                      hysteresis=hysteresis_settings(opts, hyst, opts.amplitude / gain))
+                      hysteresis=hysteresis_settings(opts, hyst,
+                                                     opts.reference_amplitude / gain))
     for sc_name in opts.scenarios:
         sc = scenario(sc_name, loop.sample_rate_hz, opts)
         run.spans[sc_name] = sc.span
