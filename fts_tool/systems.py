@@ -31,6 +31,7 @@ __all__ = [
     "plant_tf",
     "controller_tf",
     "model_tf",
+    "one_channel",
     "plant_model",
     "feedback_model",
     "block_model",
@@ -51,13 +52,32 @@ def model_tf(model: PlantModel) -> Tf:
     return Tf(np.asarray(model.num, float), np.asarray(model.den, float), model.delay_s)
 
 
-def plant_model(plant: Plant) -> Tf:
-    """P(s) of a plant artefact (delay included); an error if it has no parametric model."""
+def one_channel(plant: Plant, where: str = "${plant}") -> None:
+    """An error naming the channels of a multi-channel plant, where one is needed.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant artefact.
+    where : str
+        What the message names as the plant (its file).
+
+    Raises
+    ------
+    InputError
+        ``plant`` has channels (multi-input identification): the message lists them and
+        asks for one by ``${channel}``.
+    """
     if plant.model is None and plant.channels:
         names = ", ".join(f"{c.output},{c.input}" for c in plant.channels[:9])
         raise InputError(f"the plant has {len(plant.channels)} channels ({names}"
                          + (" ..." if len(plant.channels) > 9 else "") + "): a design takes one",
-                         where="${plant}", hint="name it with ${channel}")
+                         where=where, hint="name it with ${channel}")
+
+
+def plant_model(plant: Plant) -> Tf:
+    """P(s) of a plant artefact (delay included); an error if it has no parametric model."""
+    one_channel(plant)
     if plant.model is None:
         found = "'frf'" if plant.frf is not None else "'physical'"
         raise InputError(f"expected a parametric 'model' in the plant, found only {found}",

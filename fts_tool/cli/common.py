@@ -421,6 +421,25 @@ def declare_figure(outs: OutputSet, path: Path | str, *, what: str = "plot") -> 
     return outs.declare(path, what=what)
 
 
+ChannelOpt = typer.Option([], "--channel", metavar="OUT,IN", help="Channel of a multi-channel "
+                         "plant (fts identify of multi-input data): output and input names "
+                         "(y2,u1) or 1-based numbers (2,1); once, or once per plant.")
+
+
+def pick_channels(plants: list[Any], channel: list[str]) -> list[Any]:
+    """The single-channel plants ``channel`` names (:meth:`fts_tool.artefacts.Plant.channel`):
+    one spec for every plant, or one per plant; the plants as given without one."""
+    from ..errors import InputError
+
+    if not channel:
+        return plants
+    if len(channel) not in (1, len(plants)):
+        raise InputError(f"expected one channel, or one per plant ({len(plants)}), found "
+                         f"{len(channel)}", where="${channel}")
+    specs = channel * len(plants) if len(channel) == 1 else channel
+    return [p.channel(s) for p, s in zip(plants, specs, strict=True)]
+
+
 def figure_format(target: Target) -> str:
     """The format of a figure declared by :func:`declare_figure`."""
     return Path(target.given).suffix.lstrip(".").lower() or "png"

@@ -10,6 +10,7 @@ import typer
 
 from . import app
 from .common import (
+    ChannelOpt,
     JsonOpt,
     OutputOpt,
     QuietOpt,
@@ -21,6 +22,7 @@ from .common import (
     fmt,
     fmt_duration,
     fmt_sig,
+    pick_channels,
     refuse_unused,
     show,
     with_flags,
@@ -132,7 +134,7 @@ def tune_cmd(
     classical: bool = CLASSICAL, beta: float = BETA, integral_gain: float = INTEGRAL,
     gain_margin_db: float = GAIN_MARGIN_DB, plot: Path = PLOT, export_c: Path = EXPORT_C,
     repetitive_hz: float = RCF, repetitive_q_cutoff_hz: float = RCQ, repetitive_gain: float = RCK,
-    json_out: bool = JsonOpt, quiet: bool = QuietOpt,
+    channel: list[str] = ChannelOpt, json_out: bool = JsonOpt, quiet: bool = QuietOpt,
 ) -> None:
     """Synthesise a controller for PLANT (or one for several plants) and write
     controller.json."""
@@ -149,7 +151,7 @@ def tune_cmd(
     art_t, json_t = declare_outputs(outs, output or "controller.json", json_out=json_out)
     plot_t = declare_figure(outs, plot) if plot is not None else None
     c_t = outs.declare(export_c, what="C header") if export_c is not None else None
-    targets = [_plant_of(load_artefact(p), p) for p in plant]
+    targets = pick_channels([_plant_of(load_artefact(p), p) for p in plant], channel)
     if strategy == "pid":
         from ..tuning.pid import tune_pid
 

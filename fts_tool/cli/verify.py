@@ -10,6 +10,7 @@ import typer
 
 from . import app
 from .common import (
+    ChannelOpt,
     JsonOpt,
     OutputOpt,
     QuietOpt,
@@ -20,6 +21,7 @@ from .common import (
     fmt,
     fmt_duration,
     fmt_sig,
+    pick_channels,
     progress_bar,
     show,
     with_flags,
@@ -108,7 +110,7 @@ def verify_cmd(
     junit: Path = JUNIT, plots: Path = PLOTS, plot_format: str = PLOT_FORMAT,
     spindle_rpm: float = SPINDLE_RPM, revolutions: int = REVOLUTIONS,
     harmonics: int = HARMONICS, surface: Path = SURFACE, feed: str = FEED,
-    json_out: bool = JsonOpt, quiet: bool = QuietOpt,
+    channel: list[str] = ChannelOpt, json_out: bool = JsonOpt, quiet: bool = QuietOpt,
 ) -> None:
     """Verify CONTROLLER on every PLANT; exit 0 if every check passes, 1 if one fails."""
     from ..errors import FtsError
@@ -180,7 +182,7 @@ def _verify(a: dict[str, Any], plants: list[Path], controller: Path) -> None:
     art_t, json_t = declare_outputs(outs, a["output"] or "report.json", json_out=a["json_out"])
     junit_t = outs.declare(a["junit"], what="JUnit report") if a["junit"] is not None else None
     plot_dir = _declare_plots(outs, a["plots"], a["plot_format"])
-    ps = [load_artefact(p, "plant") for p in plants]
+    ps = pick_channels([load_artefact(p, "plant") for p in plants], a["channel"])
     opts = _options(a, ps[0].units.output)
     c = load_artefact(controller, "controller")
     req = _requirements(a, c, ps[0].units.output)

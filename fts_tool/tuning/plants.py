@@ -10,7 +10,7 @@ import numpy as np
 from ..artefacts import Plant
 from ..errors import InfeasibleError, InputError
 from ..lti import LoopSpecs, PlantView, Tf, frequency_grid, origin_poles, rhp_poles
-from ..systems import plant_model
+from ..systems import one_channel, plant_model
 from .design import DesignPlant
 
 __all__ = ["LoopOptions", "design_plant", "plant_label", "frf_resolution_warnings",
@@ -85,6 +85,7 @@ def design_plant(plant: Plant, label: str, specs: LoopSpecs, opts: LoopOptions
     """One plant of the set as a :class:`DesignPlant`."""
     assert specs.crossover_hz is not None
     fs, m = opts.sample_rate_hz, opts.computation_delay_samples
+    one_channel(plant, label)
     if opts.use_frf:
         if plant.frf is None:
             raise InputError("${use_frf} given but the plant has no 'frf'", where=label)
