@@ -426,18 +426,33 @@ ChannelOpt = typer.Option([], "--channel", metavar="OUT,IN", help="Channel of a 
                          "(y2,u1) or 1-based numbers (2,1); once, or once per plant.")
 
 
-def pick_channels(plants: list[Any], channel: list[str]) -> list[Any]:
+def pick_channels(plants: list[Any], channel: list[str], labels: list[str]
+                  ) -> tuple[list[Any], list[str]]:
     """The single-channel plants ``channel`` names (:meth:`fts_tool.artefacts.Plant.channel`):
-    one spec for every plant, or one per plant; the plants as given without one."""
+    one spec for every plant, or one per plant; the plants as given without one. With them
+    their labels, each a channel's as ``file (y2,u1)`` (what tune records and verify names)."""
     from ..errors import InputError
 
     if not channel:
-        return plants
+        return plants, labels
     if len(channel) not in (1, len(plants)):
         raise InputError(f"expected one channel, or one per plant ({len(plants)}), found "
                          f"{len(channel)}", where="${channel}")
     specs = channel * len(plants) if len(channel) == 1 else channel
-    return [p.channel(s) for p, s in zip(plants, specs, strict=True)]
+    picked = [p.channel(s) for p, s in zip(plants, specs, strict=True)]
+    return picked, [f"{label} ({_channel_name(p, s)})"
+                    for p, s, label in zip(plants, specs, labels, strict=True)]
+
+
+def _channel_name(plant: Any, spec: str) -> str:
+    """``OUT,IN`` by name for a spec :meth:`Plant.channel` accepted (names or numbers)."""
+    parts = [x.strip() for x in spec.split(",")]
+    out = []
+    for part, names in zip(parts, (tuple(dict.fromkeys(c.output for c in plant.channels)),
+                                   tuple(dict.fromkeys(c.input for c in plant.channels))),
+                           strict=True):
+        out.append(part if part in names else names[int(part) - 1])
+    return ",".join(out)
 
 
 def figure_format(target: Target) -> str:

@@ -151,7 +151,8 @@ def tune_cmd(
     art_t, json_t = declare_outputs(outs, output or "controller.json", json_out=json_out)
     plot_t = declare_figure(outs, plot) if plot is not None else None
     c_t = outs.declare(export_c, what="C header") if export_c is not None else None
-    targets = pick_channels([_plant_of(load_artefact(p), p) for p in plant], channel)
+    targets, labels = pick_channels([_plant_of(load_artefact(p), p) for p in plant], channel,
+                                    [str(p) for p in plant])
     if strategy == "pid":
         from ..tuning.pid import tune_pid
 
@@ -171,7 +172,7 @@ def tune_cmd(
             dob_cutoff_hz=None if no_dob else "auto" if dob_cutoff_hz is None else dob_cutoff_hz,
             ff_cutoff_hz=(None if no_ff else "auto" if ff_cutoff_hz is None else ff_cutoff_hz),
             grid_points=grid_points, use_frf=use_frf, discretization=discretization,
-            plant_labels=tuple(str(p) for p in plant))
+            plant_labels=tuple(labels))
     else:
         design = _iff_design(targets, dict(
             damping=damping, classical=classical, beta=beta,
@@ -180,7 +181,8 @@ def tune_cmd(
             sample_rate_hz=50e3 if sample_rate_hz is None else sample_rate_hz,
             discretization=discretization, loop=loop))
     inputs = {"plant" if i == 0 else f"plant_{i + 1}": p for i, p in enumerate(plant)}
-    controller = with_provenance(_with_rc(ctx, design, targets), make_provenance(sys.argv, inputs))
+    controller = with_provenance(_with_rc(ctx, design, targets, labels),
+                                 make_provenance(sys.argv, inputs))
     text = artefact_json(controller)
     outs.set(art_t, text)
     if json_t is not None:
@@ -208,7 +210,7 @@ def _iff_design(targets: list[Any], options: dict[str, Any]) -> Any:
 RC_OPTIONS = ("repetitive_q_cutoff_hz", "repetitive_gain")
 
 
-def _with_rc(ctx: typer.Context, design: Any, targets: list[Any]) -> Any:
+def _with_rc(ctx: typer.Context, design: Any, targets: list[Any], labels: list[str]) -> Any:
     """The designed controller, with the plug-in repetitive controller ``--repetitive-hz``
     asks for (:func:`fts_tool.tuning.repetitive.design_repetitive`)."""
     a = ctx.params
@@ -219,7 +221,7 @@ def _with_rc(ctx: typer.Context, design: Any, targets: list[Any]) -> Any:
     return design_repetitive(
         design.artefact, targets, repetitive_hz=a["repetitive_hz"],
         repetitive_q_cutoff_hz=a["repetitive_q_cutoff_hz"], repetitive_gain=a["repetitive_gain"],
-        use_frf=a["use_frf"], plant_labels=tuple(str(p) for p in a["plant"])).artefact
+        use_frf=a["use_frf"], plant_labels=tuple(labels)).artefact
 
 
 IFF_ONLY = ("damping", "classical", "beta", "integral_gain", "gain_margin_db")
@@ -355,6 +357,7 @@ def _design_rows(c: Any) -> list[tuple[str, str, str]]:
 def _stages_table(c: Any) -> Any:
     """The LP (the paper's) and the refined design side by side, per plant."""
     from rich import box
+    from rich.markup import escape
     from rich.table import Table
 
     labels = [lc.plant for lc in c.design.stages[0].loops] if c.design.stages else []
@@ -370,7 +373,7 @@ def _stages_table(c: Any) -> Any:
              "met" if lc.meets_specs else "; ".join(lc.violations))
             for st in c.design.stages for lc in st.loops]
     title = "design stages (re-checked on the exact loop)"
-    table = Table(title=title if several else f"{title}: {labels[0] if labels else ''}",
+    table = Table(title=title if several else f"{title}: {escape(labels[0]) if labels else ''}",
                   header_style="bold", box=box.SIMPLE_HEAD, show_edge=False,
                   caption="LP: the paper's LP (Eqs. 10-11); refined: the true specs' optimum")
     cols = ("stage", *(["plant"] if several else []), "ki", "GM abs (dB)", "PM deg", "f_c Hz",

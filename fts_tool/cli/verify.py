@@ -182,14 +182,16 @@ def _verify(a: dict[str, Any], plants: list[Path], controller: Path) -> None:
     art_t, json_t = declare_outputs(outs, a["output"] or "report.json", json_out=a["json_out"])
     junit_t = outs.declare(a["junit"], what="JUnit report") if a["junit"] is not None else None
     plot_dir = _declare_plots(outs, a["plots"], a["plot_format"])
-    ps = pick_channels([load_artefact(p, "plant") for p in plants], a["channel"])
+    ps, names = pick_channels([load_artefact(p, "plant") for p in plants], a["channel"],
+                              [str(p) for p in plants])
     opts = _options(a, ps[0].units.output)
     c = load_artefact(controller, "controller")
     req = _requirements(a, c, ps[0].units.output)
     if show(a["quiet"], a["json_out"]) and a["monte_carlo"]:
         console().print(f"verifying with {a['monte_carlo']} Monte-Carlo samples ...")
     with progress_bar(a["quiet"], a["json_out"]) as opts.progress:
-        result = check(ps, c, req, opts, plant_source=plants)
+        result = check(ps, c, req, opts, plant_source=plants,
+                       plant_names=names if a["channel"] else None)
     inputs = {f"plant{i + 1}" if len(plants) > 1 else "plant": p for i, p in enumerate(plants)}
     report = with_provenance(result.artefact, make_provenance(
         sys.argv, {**inputs, "controller": controller,

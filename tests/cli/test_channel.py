@@ -45,6 +45,11 @@ def test_tune_on_a_named_channel_is_the_design_on_that_channel_alone(files, tmp_
                    str(by_number)).code == 0
     assert run_fts("tune", str(files["y2"]), *TUNE, "-o", str(alone)).code == 0
     assert _gains(by_name) == pytest.approx(_gains(alone), rel=1e-9)
+    # the channel is said: in the summary and in the design record, by name either way
+    assert "mimo.json" in r.stderr and "(y2,u1)" in r.stderr
+    for path in (by_name, by_number):
+        design = json.loads(path.read_text())["design"]
+        assert [p["plant"] for p in design["plants"]] == [f"{files['mimo']} (y2,u1)"]
     assert _gains(by_number) == pytest.approx(_gains(alone), rel=1e-9)
     y1 = tmp_path / "y1.json"
     assert run_fts("tune", str(files["mimo"]), "--channel", "y1,u1", *TUNE, "-o",
@@ -63,6 +68,7 @@ def test_verify_on_a_named_channel_checks_that_channel(files, tmp_path):
         r = run_fts("verify", *args, str(c), "-o", str(out))
         assert r.code in (0, 1), r.stderr
         reports[name] = json.loads(out.read_text())
+    assert reports["mimo"]["plants"][0]["name"] == f"{files['mimo']} (y2,u1)"
     a, b = (reports[k]["plants"][0]["metrics"]["loop"] for k in ("mimo", "alone"))
     assert a["gain_margin"] == pytest.approx(b["gain_margin"], rel=1e-12)
     assert a["phase_margin_deg"] == pytest.approx(b["phase_margin_deg"], rel=1e-12)
