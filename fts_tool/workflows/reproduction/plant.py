@@ -67,7 +67,8 @@ def identification_section() -> Section:
             "3215 Hz, 0.008, 1.5e-4 s, 1.1013 µm/V",
             f"{p.f0_hz:.2f} Hz, {p.zeta:.5f}, {sci(p.tau_s)} s, {p.gain * 1e6:.4f} µm/V; delay "
             f"{q.delay_s * 50e3:.2f} samples", "round trip",
-            truth + "; the ZOH's sinc droop gives a small systematic bias (docs/identify.md)",
+            truth + "; the DAQ hold's droop is taken out of the estimate and its half sample "
+            "is the delay (docs/identify.md)",
             "`tests/ident/test_identify.py`"),
         Row("… with 10 % Bouc–Wen hysteresis on the input", "3215 Hz, 0.008, 1.5e-4 s, "
             "1.1013 µm/V (the truth)",
