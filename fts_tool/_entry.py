@@ -8,6 +8,12 @@ Before anything else it
   of them closed (``2>&-``): the next file opened would otherwise take that descriptor, and a
   library writing to "standard error" would write into an fts output. Python has already seen
   them closed (``sys.stderr is None``), so fts still reports a closed standard output as one;
+- runs the linear algebra on one thread (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``,
+  ``MKL_NUM_THREADS`` default to 1; a value in the environment is kept). fts's matrices are
+  small (a few hundred rows): a second BLAS thread gains nothing on an idle machine (the demo
+  20.3 s on one, 19.9 s on two) and, on a busy one, its threads spin against the other
+  work: ``fts identify`` of a 3840-line FRF took 38-59 s at load average 5 on two cores,
+  4.1 s on one thread. optimize's worker processes inherit it;
 - makes Ctrl-C and SIGTERM during the start-up (the imports, the parsing of the command line)
   one line and the documented exit code (130, 143), not a traceback or a silent death.
   Nothing has been written then, so the process just ends; the command's error boundary
@@ -20,7 +26,7 @@ import os
 import signal
 import sys
 
-__all__ = ["main", "startup_signal_handlers"]
+__all__ = ["main", "one_blas_thread", "startup_signal_handlers"]
 
 _EXIT = {signal.SIGINT: (130, b"fts: error: interrupted\n"),
          signal.SIGTERM: (143, b"fts: error: terminated\n")}
@@ -55,8 +61,19 @@ def _occupy_closed_standard_descriptors() -> None:
                 os.close(null)
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread() -> None:
+    """Default the BLAS and OpenMP thread counts to 1, before numpy is imported (see the
+    module docstring); a count the environment sets is kept."""
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(name, "1")
+
+
 def main() -> None:
     """Run the command line (console-script entry point)."""
+    one_blas_thread()
     startup_signal_handlers()
     _occupy_closed_standard_descriptors()
     from .cli import main as cli_main

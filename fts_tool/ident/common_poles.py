@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..progress import Progress
+from ._filters import running_mean
 from .quality import noise_weights, score_nrmse
 from .rational import RationalFit
 from .select import (
@@ -117,11 +118,9 @@ def _trial(d: _Lines, v: _Lines, n_p: int, delay: float,
 
 
 def _next(prev: _Trial, d: _Lines) -> NDArray[np.complex128]:
-    from scipy.ndimage import uniform_filter1d
-
     r = sum(np.abs(d.W[:, j] * (d.H[:, j] - fit.response(d.f))) /
             np.linalg.norm(d.W[:, j] * d.H[:, j]) for j, fit in enumerate(prev.fits))
-    r = uniform_filter1d(np.asarray(r, float), size=max(3, d.f.size // 50), mode="nearest")
+    r = running_mean(np.asarray(r, float), max(3, d.f.size // 50), "nearest")
     wk = 2 * np.pi * float(d.f[int(np.argmax(r))])
     return np.concatenate([prev.fits[0].poles, [-0.01 * wk + 1j * wk, -0.01 * wk - 1j * wk]])
 

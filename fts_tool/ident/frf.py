@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ._filters import running_mean, running_median
 
 __all__ = ["FrfEstimate", "estimate_frf", "without_hold", "detect_period", "mimo_periodic_frf",
            "is_sweep",
@@ -286,11 +287,9 @@ def is_sweep(u: NDArray[np.float64], parts: int = 16) -> bool:
 
 def _running(x: NDArray[np.float64], half: int, how: str) -> NDArray[np.float64]:
     """Running median or mean over 2 half + 1 lines (shrinking at the ends)."""
-    from scipy.ndimage import median_filter, uniform_filter1d
-
     if how == "median":
-        return np.asarray(median_filter(x, size=2 * half + 1, mode="nearest"), float)
-    return np.asarray(uniform_filter1d(x, size=2 * half + 1, mode="nearest"), float)
+        return running_median(x, 2 * half + 1, "nearest")
+    return running_mean(x, 2 * half + 1, "nearest")
 
 
 def difference_variance(h: NDArray[np.complex128], half: int = 16) -> NDArray[np.float64]:

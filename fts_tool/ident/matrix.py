@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..io import FrfMatrix, MultiSeries
+from ._filters import running_mean
 from .frf import EXCITED_DB, _segment_spectra, _transient_periods, detect_period, estimate_frf
 
 __all__ = ["MatrixLines", "estimate_frf_matrix", "matrix_lines"]
@@ -63,9 +64,7 @@ def _smooth(var: NDArray[np.float64], dof: int) -> NDArray[np.float64]:
     """A variance from few degrees of freedom, averaged over 9 neighbouring lines."""
     if dof >= 8:
         return var
-    from scipy.ndimage import uniform_filter1d
-
-    return np.asarray(uniform_filter1d(var, size=9, axis=0, mode="nearest"), float)
+    return running_mean(var, 9, "nearest", axis=0)
 
 
 def _period(ms: MultiSeries, period: int | None) -> int | None:

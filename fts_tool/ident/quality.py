@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ._filters import running_median
+
 __all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse",
            "noise_weights", "score_nrmse", "estimated_sigma", "smoothed_magnitude",
            "NOISE_FLOOR"]
@@ -82,11 +84,9 @@ def line_weights(h: NDArray[np.complex128], coherence: NDArray[np.float64] | Non
 
 def smoothed_magnitude(h: NDArray[np.complex128]) -> NDArray[np.float64]:
     """|H| as a running median over a hundredth of the lines (at least 5)."""
-    from scipy.ndimage import median_filter
-
     mag = np.abs(np.asarray(h))
     size = max(5, mag.size // 100) | 1
-    return np.asarray(median_filter(mag, size=min(size, mag.size), mode="nearest"), float)
+    return running_median(mag, min(size, mag.size), "nearest")
 
 
 def estimated_sigma(h: NDArray[np.complex128]) -> NDArray[np.float64]:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ._filters import running_median
+
 __all__ = ["isolated_outliers", "shows_feature"]
 
 
@@ -42,10 +44,8 @@ def _loo_errors(f: NDArray[np.float64], h: NDArray[np.complex128], half: int
 
 def _ratios(f: NDArray[np.float64], h: NDArray[np.complex128], half: int
             ) -> NDArray[np.float64]:
-    from scipy.ndimage import median_filter
-
     e = _loo_errors(f, h, half)
-    scale = np.asarray(median_filter(e, size=min(51, e.size), mode="mirror"), float)
+    scale = running_median(e, min(51, e.size), "mirror")
     return e / np.maximum(scale, 1e-300)
 
 

@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from ..errors import InputError
 from ..progress import Progress
+from ._filters import running_mean
 from .quality import fit_quality, score_nrmse, weighted_nrmse
 from .rational import RationalFit, eval_zpk, fit_rational
 from .vectfit import fit_from_poles, vector_fit
@@ -183,10 +184,8 @@ def _scan_limit(fit_set: FitLines, max_poles: int) -> tuple[int, bool]:
 def _next_poles(prev: _Trial, d: FitLines) -> NDArray[np.complex128]:
     """The previous order's poles and a new pair (1 % damping) where its weighted residual,
     smoothed over a fiftieth of the lines, is largest: a warm start for two more poles."""
-    from scipy.ndimage import uniform_filter1d
-
     r = np.abs(d.w * (d.h - prev.fit.response(d.f) * 1.0))
-    r = uniform_filter1d(r, size=max(3, d.f.size // 50), mode="nearest")
+    r = running_mean(r, max(3, d.f.size // 50), "nearest")
     wk = 2 * np.pi * float(d.f[int(np.argmax(r))])
     return np.concatenate([prev.fit.poles, [-0.01 * wk + 1j * wk, -0.01 * wk - 1j * wk]])
 

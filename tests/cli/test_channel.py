@@ -74,7 +74,7 @@ def test_verify_on_a_named_channel_checks_that_channel(files, tmp_path):
     assert a["phase_margin_deg"] == pytest.approx(b["phase_margin_deg"], rel=1e-12)
     # on the other channel (a third of the gain) the same controller has other margins
     out = tmp_path / "r_y1.json"
-    run_fts("verify", str(files["mimo"]), "--channel", "1,1", str(c), 
+    run_fts("verify", str(files["mimo"]), "--channel", "1,1", str(c),
             "-o", str(out))
     y1 = json.loads(out.read_text())["plants"][0]["metrics"]["loop"]
     assert y1["gain_margin"] == pytest.approx(3 * a["gain_margin"], rel=1e-3)

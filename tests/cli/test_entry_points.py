@@ -125,3 +125,23 @@ def test_demo_subprocess(tmp_path: Path):
 
 def test_examples_exist():
     assert (EXAMPLES / "fts_zhu2019" / "run.sh").exists()
+
+
+def test_the_entry_point_runs_blas_on_one_thread_unless_the_environment_says_otherwise():
+    # a second BLAS thread spun against other work: identify of a 3840-line FRF took 38-59 s
+    # at load average 5 on two cores, 4.1 s on one thread (fts_tool._entry)
+    code = ("import os, sys; from fts_tool._entry import one_blas_thread; one_blas_thread(); "
+            "import numpy; print(' '.join(os.environ[v] for v in "
+            "('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS')))")
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, timeout=60, check=True).stdout.split()
+    assert out == ["1", "1", "1"]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**env, "OPENBLAS_NUM_THREADS": "2"}, timeout=60,
+                         check=True).stdout.split()
+    assert out == ["2", "1", "1"]
+    main = Path(__file__).parents[2] / "fts_tool" / "_entry.py"
+    src = main.read_text()
+    assert src.index("one_blas_thread()\n    startup_signal_handlers()") < src.index(
+        "from .cli import main as cli_main")  # before numpy is imported
