@@ -42,10 +42,11 @@ _MODEL = typer.Option("auto", "--model", help="auto (default: chosen by held-out
 _WEIGHTING = typer.Option("auto", "--weighting", help="auto (chosen by validation), "
     "noise (the data's noise, measured or estimated), none (plain), coherence or variance.")
 
-_HOLD = typer.Option("zoh", "--hold", help="How a time series' input reached the "
-    "plant: zoh (a DAQ held each sample: the hold is taken out) or "
+_HOLD = typer.Option("auto", "--hold", help="How a time series' input reached the "
+    "plant: zoh (a DAQ held each sample: the hold is taken out), "
     "none (the input was measured as it acted, e.g. a force or "
-    "torque sensor).")
+    "torque sensor) or auto (zoh for an input in V or of no named "
+    "unit, none for any other unit).")
 
 _MAX_VALIDATION_ERROR = typer.Option("15%", "--max-validation-error",
     help="Held-out NRMSE above which the model is "

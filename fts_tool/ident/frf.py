@@ -354,7 +354,63 @@ def _sweep(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
 
 def sweep_band(u: NDArray[np.float64], fs: float, parts: int = 64) -> tuple[float, float]:
     """The band a sweep's instantaneous frequency covers: the lowest and highest spectral
-    peak of ``parts`` consecutive Hann-windowed pieces, widened by two of their lines."""
+    peak of ``parts`` consecutive Hann-windowed pieces, widened by two of their lines.
+
+    A piece's lines are fs/(n/parts) apart (32 Hz for 2 s at 25 kHz), too coarse for the
+    low end of a sweep that starts at 20 Hz: the band had started at 0 Hz, and a drifting
+    output then gave a pole pair at 1.9 Hz and a right-half-plane zero from lines the sweep
+    never ran through. The low end is also bounded by the sweep's instantaneous frequency
+    from the input's zero crossings (:func:`_crossing_start`), with a fifth of margin."""
+    low = _crossing_start(u, fs)
+    lo, hi = _piece_band(u, fs, parts)
+    if low is not None and 0.8 * low < hi:
+        lo = 0.8 * low  # the pieces' lowest peak lies above a fast sweep's start
+    return lo, hi
+
+
+def _crossing_start(u: NDArray[np.float64], fs: float, k: int = 8) -> float | None:
+    """The lowest instantaneous frequency of a sweep at its ends, from its zero crossings.
+
+    Half a period lies between two crossings: f_j = fs / (2 (t_j+1 - t_j)). A crossing
+    counts once the input has gone on to a twentieth of its amplitude on the other side (a
+    measured input's noise crosses zero many times where a slow sweep's slope is small). A
+    fast linear sweep has moved on by the first crossing (20 -> 50 Hz in 7.5 ms at
+    4 kHz/s), so f over the first and the last ``k`` half periods is extrapolated to the
+    sweep's first and last samples of more than a tenth of its amplitude, as a line in time
+    (a linear sweep) or in log f (a logarithmic one), whichever fits those half periods
+    better. None with fewer than 2 k crossings."""
+    x = u - np.median(u)
+    big = np.flatnonzero(np.abs(x) > 0.1 * np.max(np.abs(x)))
+    if big.size < 2:
+        return None
+    a, b = int(big[0]), int(big[-1])
+    x = x[a:b + 1] - np.mean(x[a:b + 1])
+    h = 0.05 * np.max(np.abs(x))
+    state = np.where(x > h, 1, np.where(x < -h, -1, 0))
+    idx = np.flatnonzero(state)
+    if idx.size < 2:
+        return None
+    entered = idx[1:][state[idx[1:]] != state[idx[:-1]]]  # first sample past +-h, other side
+    neg = x < 0
+    raw = np.flatnonzero(neg[:-1] != neg[1:])
+    i = raw[np.searchsorted(raw, entered) - 1]  # the last zero crossing before it
+    if i.size < 2 * k:
+        return None
+    t = i + x[i] / (x[i] - x[i + 1])  # the crossing between samples i and i + 1
+    mid, f = (t[1:] + t[:-1]) / 2, fs / (2 * np.diff(t))
+    ends = []
+    for sl, at in ((slice(0, k), 0.0), (slice(-k, None), float(b - a))):
+        lin, log = np.polyfit(mid[sl], f[sl], 1), np.polyfit(mid[sl], np.log(f[sl]), 1)
+        r_lin = np.log(np.maximum(np.polyval(lin, mid[sl]), 1e-300)) - np.log(f[sl])
+        r_log = np.polyval(log, mid[sl]) - np.log(f[sl])
+        ends.append(float(np.polyval(lin, at)) if np.sum(r_lin**2) <= np.sum(r_log**2)
+                    else float(np.exp(np.polyval(log, at))))
+    return max(min(*ends, float(np.min(f))), 0.0)
+
+
+def _piece_band(u: NDArray[np.float64], fs: float, parts: int) -> tuple[float, float]:
+    """The lowest and highest spectral peak of ``parts`` Hann-windowed pieces, widened by two
+    of their lines (:func:`sweep_band`)."""
     m = u.size // parts
     if m < 16:
         return 0.0, fs / 2

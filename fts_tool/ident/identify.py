@@ -54,12 +54,13 @@ from .fts3 import Fts3Fit
 from .measure import DISTORTION_EXCESS_DB, DISTORTION_LEVEL_DB, nonlinear_distortion_db
 from .multichannel import channel_table, identify_channels
 from .quality import (
-    estimated_sigma,
+    beyond_noise,
     fit_quality,
     line_sigma,
     line_weights,
-    noise_weights,
+    noise_floor,
     score_nrmse,
+    within_noise,
 )
 from .rational import RationalFit
 from .screen import isolated_outliers
@@ -85,9 +86,12 @@ class IdentifyOptions:
     held-out NRMSE above which the model is flagged as not validated (``fit.flags``);
     ``max_order`` bounds the automatic order scan (poles; default the package maximum);
     ``progress(stage, done, total)`` is called as the work advances (the CLI's bar);
-    ``hold``: how a time series' input reached the plant: ``zoh`` (default: held for a sample
-    by a DAQ's DAC; the hold's droop sinc(f/fs) is taken out of the estimate and its half
-    sample is ``model.hold_delay_s``) or ``none`` (the input was measured as it acted);
+    ``hold``: how a time series' input reached the plant: ``zoh`` (held for a sample by a
+    DAQ's DAC; the hold's droop sinc(f/fs) is taken out of the estimate and its half sample
+    is ``model.hold_delay_s``), ``none`` (the input was measured as it acted: a force or
+    torque sensor, a measured current) or ``auto`` (default: ``zoh`` for an input in volts,
+    what a DAQ puts out, and for one whose unit the data do not name; ``none`` for any other
+    unit, a quantity measured at the plant; a note says which);
     ``channel`` (``OUT,IN``, names or 1-based numbers) takes one channel of multi-input data
     (its FRF matrix estimated from every input) as a single-channel plant;
     ``names`` maps parameter names to the names the caller uses for them in the texts the
@@ -96,7 +100,7 @@ class IdentifyOptions:
 
     model: str = "auto"
     weighting: str = "auto"
-    hold: str = "zoh"
+    hold: str = "auto"
     max_validation_error: float = MAX_VALIDATION_ERROR
     n_poles: int | None = None
     n_zeros: int | None = None
@@ -283,6 +287,42 @@ def _fts3_model(fit: Fts3Fit) -> PlantModel:
 MAX_ORDER = MAX_POLES
 
 
+HOLDS = ("auto", "zoh", "none")
+DAQ_UNITS = ("V",)  # an input in these units is taken as a DAQ's held output
+
+
+def resolved_hold(data: object, opts: IdentifyOptions) -> tuple[IdentifyOptions, list[str]]:
+    """``opts`` with ``hold="auto"`` decided for ``data`` (see :class:`IdentifyOptions`),
+    and the note that says how.
+
+    Parameters
+    ----------
+    data : TimeSeries, FrfTable, MultiSeries or FrfMatrix
+        The record; only a time series has a hold to take out.
+    opts : IdentifyOptions
+        The options; ``hold`` other than ``auto`` is kept as given.
+
+    Returns
+    -------
+    tuple of IdentifyOptions and list of str
+        The options with ``hold`` ``zoh`` or ``none``, and a note for ``auto`` on a time
+        series (none otherwise).
+    """
+    if opts.hold != "auto":
+        return opts, []
+    if not isinstance(data, TimeSeries | MultiSeries):
+        return replace(opts, hold="none"), []  # an FRF has no hold to take out
+    unit = data.input_unit
+    if unit in DAQ_UNITS:
+        return replace(opts, hold="zoh"), [
+            f"the input (in {unit}) taken as a DAQ's output, held for a sample: the hold's "
+            "droop taken out of the estimate, its half sample kept as the model's delay "
+            "(${hold} none if the input was measured as it acted)"]
+    return replace(opts, hold="none"), [
+        f"the input (in {unit}) taken as measured as it acted on the plant: no DAQ hold "
+        "taken out (${hold} zoh if a DAQ held it for a sample)"]
+
+
 def _validate(opts: IdentifyOptions) -> None:
     def fin(x: float | None) -> bool:
         return x is None or (isinstance(x, int | float) and math.isfinite(x) and x >= 0)
@@ -290,8 +330,8 @@ def _validate(opts: IdentifyOptions) -> None:
     checks = [
         (opts.model in MODELS, "model",
          f"unknown model {opts.model!r}; expected one of: {', '.join(MODELS)}"),
-        (opts.hold in ("zoh", "none"), "hold",
-         f"unknown hold {opts.hold!r}; expected zoh or none"),
+        (opts.hold in HOLDS, "hold",
+         f"unknown hold {opts.hold!r}; expected one of: {', '.join(HOLDS)}"),
         (opts.weighting in WEIGHTINGS, "weighting",
          f"unknown weighting {opts.weighting!r}; expected one of: {', '.join(WEIGHTINGS)}"),
         (isinstance(opts.max_validation_error, int | float)
@@ -460,18 +500,12 @@ def _why(chosen: Candidate, cands: list[Candidate]) -> str:
 
 
 def _noise_floor(val: _Lines | None, ln: _Lines) -> float:
-    """The held-out score a perfect model would have: the held-out lines' own noise (as
-    measured, or estimated from them), in the score's terms (the larger of the plain and the
-    noise-weighted figure)."""
+    """The held-out score a perfect model would have (:func:`~.quality.noise_floor`) on the
+    validation record, or on the odd lines."""
     if val is not None:
-        h, s = val.h, val.measured_sigma
-    else:
-        h = ln.h[1::2]
-        s = None if ln.measured_sigma is None else ln.measured_sigma[1::2]
-    sig = estimated_sigma(h) if s is None else s
-    w = noise_weights(h, sig)
-    return max(float(np.linalg.norm(sig) / np.linalg.norm(h)),
-               float(np.linalg.norm(w * sig) / np.linalg.norm(w * h)))
+        return noise_floor(val.h, val.measured_sigma)
+    s = None if ln.measured_sigma is None else ln.measured_sigma[1::2]
+    return noise_floor(ln.h[1::2], s)
 
 
 def _beyond_noise(held: float | None, floor: float | None, ln: _Lines) -> list[str]:
@@ -489,17 +523,40 @@ def _beyond_noise(held: float | None, floor: float | None, ln: _Lines) -> list[s
             "approximation)"]
 
 
+def _within_noise(held: float | None, limit: float, floor: float | None,
+                  ln: _Lines) -> list[str]:
+    """A held-out score above the limit that the data's measured noise accounts for: the
+    model is validated to the noise's level, no further (a warning, not a flag)."""
+    if not within_noise(held, limit, floor):
+        return []
+    assert held is not None and floor is not None
+    excess = beyond_noise(held, floor)
+    how = "measured" if ln.measured_sigma is not None else \
+        "estimated from the scatter of neighbouring lines"
+    return [f"the held-out NRMSE {100 * held:.3g} % is above the limit {100 * limit:.3g} % "
+            f"(${{max_validation_error}}), but the data's noise ({how}) accounts for "
+            + (f"all of it ({100 * floor:.3g} %)" if excess == 0 else
+               f"{100 * floor:.3g} % of it: beyond the noise the model is off by at most "
+               f"{100 * excess:.3g} %")
+            + ", which is as far as these data can check the model (average more, or measure "
+            "at a higher level, for a closer check)"]
+
+
 def _flags(held: float | None, limit: float, floor: float | None, c: Candidate) -> list[str]:
     if held is not None and held <= limit:
         return []
+    if within_noise(held, limit, floor):
+        return []  # the score is the data's noise: said by _within_noise
     if held is None:
         return ["the model could not be validated (too few lines to hold any out); give a "
                 "validation record (${validate})"]
     msg = (f"the held-out NRMSE {100 * held:.3g} % exceeds the limit {100 * limit:.3g} % "
            "(${max_validation_error}): the model is not validated by these data")
     if floor is not None and floor > 0.5 * held:
-        msg += (f"; the data's own noise accounts for {100 * floor:.3g} %: average more "
-                "(more periods, a longer record) or measure at a higher level")
+        msg += (f"; the data's own noise accounts for {100 * floor:.3g} %, and beyond it the "
+                f"model is off by {100 * beyond_noise(held, floor):.3g} %: try a higher order "
+                "(${max_order}) or a band with only excited lines (${fmin}/${fmax}), average "
+                "more (more periods, a longer record) or measure at a higher level")
     else:
         msg += ("; try: a band with only excited lines (${fmin}/${fmax}), a higher order "
                 "(${max_order}), a validation record (${validate}), and look at the Bode plot "
@@ -561,7 +618,8 @@ def _report(ln: _Lines, chosen: Candidate, model: PlantModel, param_std: dict[st
         max_mag_error_db=q.max_mag_error_db, max_phase_error_deg=q.max_phase_error_deg,
         coherence_min=float(np.min(coh)) if coh is not None else None,
         method=f"{ln.est.method} FRF ({ln.est.n_averages} averages); {method}",
-        warnings=warnings + _beyond_noise(held, floor, ln), lines_used=int(f.size),
+        warnings=warnings + _beyond_noise(held, floor, ln)
+        + _within_noise(held, opts.max_validation_error, floor, ln), lines_used=int(f.size),
         nrmse_coherent=q_coh, validation_nrmse=held, validation=val_note,
         screened=_screened(ln), order_scan=scan,
         modes=[ModeEstimate(**{k: v for k, v in md.items() if v is not None}) for md in modes],
@@ -626,8 +684,9 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
     """
     opts = options or IdentifyOptions()
     _validate(opts)
+    opts, hold_notes = resolved_hold(data, opts)
     if isinstance(data, MultiSeries | FrfMatrix):
-        return _identify_multi(data, opts, validation)
+        return _identify_multi(data, opts, validation, hold_notes)
     if opts.channel is not None:
         raise InputError("the data have one input and one output: there is no channel to "
                          "choose", where="${channel}")
@@ -640,7 +699,7 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
     val = _lines(validation, opts) if validation is not None else None
     progress("FRF estimate", 1, 1)
     warnings = _coherence_warning(ln)
-    notes = list(data.notes)
+    notes = [*data.notes, *hold_notes]
     progress("model fit", 0, 1)
     cands, cand_notes = _all_candidates(ln, val, opts)
     chosen = choose(cands)
@@ -720,23 +779,26 @@ def _with_hold(ln: _Lines, hold: float) -> _Lines:
 
 
 def _identify_multi(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
-                    validation: TimeSeries | FrfTable | MultiSeries | FrfMatrix | None
-                    ) -> IdentifyResult:
+                    validation: TimeSeries | FrfTable | MultiSeries | FrfMatrix | None,
+                    hold_notes: list[str]) -> IdentifyResult:
     """Every channel with common poles, or the one ``opts.channel`` names."""
+    hold_notes = [render_names(t, opts.names) for t in hold_notes]
     if validation is not None and not isinstance(validation, MultiSeries | FrfMatrix):
         raise InputError("expected a validation record with the same inputs and outputs as the "
                          "data, found a single-channel one", where="${validate}")
     if opts.channel is None:
         plant = identify_channels(data, opts, validation)
         assert plant.fit is not None
-        plant = plant.model_copy(update={"fit": _rendered(plant.fit, opts.names)})
-        return IdentifyResult(plant, None, None)
+        rendered = _rendered(plant.fit, opts.names)
+        rendered = rendered.model_copy(update={"notes": [*rendered.notes, *hold_notes]})
+        return IdentifyResult(plant.model_copy(update={"fit": rendered}), None, None)
     table, est = channel_table(data, opts)
     vt = channel_table(validation, opts)[0] if validation is not None else None
     r = identify(table, replace(opts, channel=None), vt)
     fit = r.artefact.fit
     assert fit is not None and r.artefact.model is not None
-    update: dict[str, object] = {"fit": fit.model_copy(update={"estimator": est})}
+    update: dict[str, object] = {"fit": fit.model_copy(update={
+        "estimator": est, "notes": [*fit.notes, *hold_notes]})}
     if isinstance(data, MultiSeries) and opts.hold == "zoh":
         # the channel's lines had the hold taken out: its half sample back into the delay,
         # and into the stored response

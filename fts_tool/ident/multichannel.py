@@ -28,7 +28,7 @@ from ..errors import InputError
 from ..io import FrfMatrix, FrfTable, MultiSeries, parse_channel
 from .common_poles import CommonFit, fit_common_poles
 from .matrix import MatrixLines, estimate_frf_matrix, matrix_lines
-from .quality import fit_quality
+from .quality import beyond_noise, fit_quality, noise_floor, within_noise
 from .select import MAX_POLES
 
 if TYPE_CHECKING:
@@ -101,13 +101,38 @@ def _modes(poles: NDArray[np.complex128]) -> list[ModeEstimate]:
             for p in sorted(up, key=abs)]
 
 
-def _flags(held: float, limit: float) -> list[str]:
+def _floor(m: MatrixLines, pairs: list[tuple[int, int]]) -> float:
+    """What the odd lines' own noise gives as a held-out score, RMS over channels like the
+    score (the noise as measured, else estimated from the lines)."""
+    per = []
+    for o, i in pairs:
+        h = m.h[1::2, o, i]
+        sig = None if m.variance is None else np.sqrt(m.variance[1::2, o, i])
+        per.append(noise_floor(h, sig))
+    return float(np.sqrt(np.mean(np.square(per))))
+
+
+def _flags(held: float, limit: float, floor: float | None) -> tuple[list[str], list[str]]:
+    """The flags, and the warning of a score the data's noise accounts for."""
     if held <= limit:
-        return []
+        return [], []
+    excess = beyond_noise(held, floor)
+    if within_noise(held, limit, floor):
+        assert floor is not None
+        return [], [f"the held-out NRMSE {100 * held:.3g} % (RMS over channels) is above the "
+                    f"limit {100 * limit:.3g} % (${{max_validation_error}}), but the data's "
+                    "noise accounts for "
+                    + (f"all of it ({100 * floor:.3g} %)" if excess == 0 else
+                       f"{100 * floor:.3g} % of it: beyond the noise the model is off by at "
+                       f"most {100 * excess:.3g} %")
+                    + ", which is as far as these data can check the model (average more, or "
+                    "measure at a higher level)"]
+    noise = "" if floor is None else (f" (the data's noise accounts for {100 * floor:.3g} %, "
+                                      f"the model is off by {100 * excess:.3g} % beyond it)")
     return [f"the held-out NRMSE {100 * held:.3g} % (RMS over channels) exceeds the limit "
-            f"{100 * limit:.3g} % (${{max_validation_error}}): the model is not validated by "
-            "these data; try a band with only excited lines (${fmin}/${fmax}), a higher order "
-            "(${max_order}), or a validation record (${validate})"]
+            f"{100 * limit:.3g} % (${{max_validation_error}}){noise}: the model is not "
+            "validated by these data; try a band with only excited lines (${fmin}/${fmax}), a "
+            "higher order (${max_order}), or a validation record (${validate})"], []
 
 
 def _channel(m: MatrixLines, j: int, o: int, i: int, fit: CommonFit, names: tuple, units,
@@ -188,6 +213,8 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                          validation_nrmse=float(r["validation_nrmse"]),
                          delay_s=float(r["delay_s"])) for r in fit.scan]
     n_p = fit.poles.size
+    floor = _floor(m, pairs) if validation is None else None
+    flags, held_warn = _flags(fit.holdout, opts.max_validation_error, floor)
     est = Estimator(method=m.method, resolution_hz=m.resolution_hz or float(
         np.median(np.diff(m.freq_hz))), averages=max(m.averages, 1), description=m.description)
     report = FitReport(
@@ -200,11 +227,11 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                                 freq_hz=[float(v) for v in x[:100]])
                   for why, x in m.screened if x.size],
         order_scan=scan, modes=_modes(fit.poles), notes=list(data.notes) + fit.notes,
-        warnings=fit.warnings, weighting="noise", estimator=est,
+        warnings=fit.warnings + held_warn, weighting="noise", estimator=est,
         structure_scan=[StructureRow(structure="rational", weighting="noise", poles=n_p,
                                      zeros=n_p - 1, delay_s=fit.delay,
                                      parameters=n_p * (1 + len(pairs)) + int(fit.delay > 0),
                                      validation_nrmse=fit.holdout, chosen=True)],
-        max_validation_error=opts.max_validation_error,
-        flags=_flags(fit.holdout, opts.max_validation_error))
+        max_validation_error=opts.max_validation_error, flags=flags,
+        validation_noise_nrmse=floor)
     return Plant(units=units, fit=report, channels=channels)

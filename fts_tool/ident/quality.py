@@ -18,7 +18,8 @@ from ._filters import running_median
 
 __all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse",
            "noise_weights", "score_nrmse", "estimated_sigma", "smoothed_magnitude",
-           "NOISE_FLOOR"]
+           "NOISE_FLOOR", "noise_floor", "beyond_noise", "within_noise",
+           "MAX_CHECKING_FLOOR"]
 
 NOISE_FLOOR = 0.01  # of the smoothed magnitude: the least noise a line is taken to have
 
@@ -121,3 +122,81 @@ def score_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128],
     that resonance. For a response of constant noise and modest range the two agree."""
     plain = float(np.linalg.norm(h - model) / np.linalg.norm(h))
     return max(plain, weighted_nrmse(h, model, noise_weights(h, sigma)))
+
+
+def noise_floor(h: NDArray[np.complex128], sigma: NDArray[np.float64] | None = None) -> float:
+    """The held-out score a perfect model would have on lines ``h``: their own noise
+    (``sigma`` as measured, else :func:`estimated_sigma`), in the score's terms (the larger
+    of the plain and the noise-weighted NRMSE, :func:`score_nrmse`).
+
+    Parameters
+    ----------
+    h : ndarray of complex
+        The held-out lines.
+    sigma : ndarray, optional
+        Their noise (standard deviation per line, the units of ``h``); estimated from the
+        lines when None.
+
+    Returns
+    -------
+    float
+        The noise's NRMSE relative to ``h``.
+    """
+    sig = estimated_sigma(h) if sigma is None else sigma
+    w = noise_weights(h, sig)
+    return max(float(np.linalg.norm(sig) / np.linalg.norm(h)),
+               float(np.linalg.norm(w * sig) / np.linalg.norm(w * h)))
+
+
+# Above this noise floor (the held-out score of a perfect model) the data are mostly
+# noise: their score checks no model, however well it "fits within the noise" (an output
+# unrelated to the input has a floor of 1.0).
+MAX_CHECKING_FLOOR = 0.5
+
+
+def within_noise(held: float | None, limit: float, floor: float | None) -> bool:
+    """Whether a held-out NRMSE above ``limit`` is the data's noise, not the model: the
+    part beyond the noise (:func:`beyond_noise`) within ``limit``, on data whose noise
+    floor is at most :data:`MAX_CHECKING_FLOOR`.
+
+    Parameters
+    ----------
+    held : float or None
+        The held-out NRMSE (None: not validated).
+    limit : float
+        The largest NRMSE that validates a model.
+    floor : float or None
+        What the noise alone gives (:func:`noise_floor`).
+
+    Returns
+    -------
+    bool
+        True when the score exceeds ``limit`` and the noise accounts for the excess.
+    """
+    if held is None or held <= limit or floor is None or not 0 < floor <= MAX_CHECKING_FLOOR:
+        return False
+    return beyond_noise(held, floor) <= limit
+
+
+def beyond_noise(held: float, floor: float | None) -> float:
+    """The part of a held-out NRMSE the data's noise does not account for.
+
+    Held-out lines carry their own noise, independent of the fit, so the score's square is
+    the model's error's plus the noise's: sqrt(held^2 - floor^2), 0 when the score is within
+    the noise.
+
+    Parameters
+    ----------
+    held : float
+        The held-out NRMSE.
+    floor : float or None
+        What the noise alone gives (:func:`noise_floor`); None or 0: no noise known.
+
+    Returns
+    -------
+    float
+        The model's own error, as far as the data show it.
+    """
+    if floor is None or not floor > 0:
+        return held
+    return float(np.sqrt(max(held**2 - floor**2, 0.0)))
