@@ -139,7 +139,7 @@ def tune_cmd(
     """Synthesise a controller for PLANT (or one for several plants) and write
     controller.json."""
     from .._files import OutputSet
-    from ..artefacts import load_artefact, make_provenance, with_provenance
+    from ..artefacts import make_provenance, with_provenance
     from ..errors import InputError
 
     if strategy not in STRATEGIES:
@@ -151,8 +151,7 @@ def tune_cmd(
     art_t, json_t = declare_outputs(outs, output or "controller.json", json_out=json_out)
     plot_t = declare_figure(outs, plot) if plot is not None else None
     c_t = outs.declare(export_c, what="C header") if export_c is not None else None
-    targets, labels = pick_channels([_plant_of(load_artefact(p), p) for p in plant], channel,
-                                    [str(p) for p in plant])
+    targets, labels = _targets(plant, channel)
     if strategy == "pid":
         from ..tuning.pid import tune_pid
 
@@ -196,6 +195,15 @@ def tune_cmd(
     outs.commit()
     if show(quiet, json_out):
         _summary(controller, [output or Path("controller.json"), export_c, plot])
+
+
+def _targets(plant: list[Path], channel: list[str]) -> tuple[list[Any], list[str]]:
+    """The plants the files hold (a mechanism's predicted plant; the channel ``--channel``
+    names), and their labels."""
+    from ..artefacts import load_artefact
+
+    return pick_channels([_plant_of(load_artefact(p), p) for p in plant], channel,
+                         [str(p) for p in plant])
 
 
 def _iff_design(targets: list[Any], options: dict[str, Any]) -> Any:

@@ -112,6 +112,14 @@ def _floor(m: MatrixLines, pairs: list[tuple[int, int]]) -> float:
     return float(np.sqrt(np.mean(np.square(per))))
 
 
+def _verdict(held: float, limit: float, m: MatrixLines, pairs: list[tuple[int, int]],
+             odd_lines: bool) -> tuple[float | None, list[str], list[str]]:
+    """The noise floor of the held-out lines (the odd ones; None for a validation record),
+    the flags and the warning of :func:`_flags`."""
+    floor = _floor(m, pairs) if odd_lines else None
+    return (floor, *_flags(held, limit, floor))
+
+
 def _flags(held: float, limit: float, floor: float | None) -> tuple[list[str], list[str]]:
     """The flags, and the warning of a score the data's noise accounts for."""
     if held <= limit:
@@ -213,8 +221,8 @@ def identify_channels(data: MultiSeries | FrfMatrix, opts: IdentifyOptions,
                          validation_nrmse=float(r["validation_nrmse"]),
                          delay_s=float(r["delay_s"])) for r in fit.scan]
     n_p = fit.poles.size
-    floor = _floor(m, pairs) if validation is None else None
-    flags, held_warn = _flags(fit.holdout, opts.max_validation_error, floor)
+    floor, flags, held_warn = _verdict(fit.holdout, opts.max_validation_error, m, pairs,
+                                       validation is None)
     est = Estimator(method=m.method, resolution_hz=m.resolution_hz or float(
         np.median(np.diff(m.freq_hz))), averages=max(m.averages, 1), description=m.description)
     report = FitReport(
