@@ -52,7 +52,24 @@ def model_tf(model: PlantModel) -> Tf:
 
 
 def plant_model(plant: Plant) -> Tf:
-    """P(s) of a plant artefact (delay included); an error if it has no parametric model."""
+    """P(s) of a plant artefact (delay included); an error if it has no parametric model.
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant artefact with a ``model`` (rational, fts3 or zero-pole-gain).
+
+    Returns
+    -------
+    Tf
+        The model with its delay ``model.delay_s`` (s); s in rad/s, SI units of the plant's
+        signals.
+
+    Raises
+    ------
+    InputError
+        The plant has several channels, or only a measured FRF or physical parameters.
+    """
     if plant.model is None and plant.channels:
         names = ", ".join(f"{c.output},{c.input}" for c in plant.channels[:9])
         raise InputError(f"the plant has {len(plant.channels)} channels ({names}"
@@ -80,12 +97,39 @@ def plant_tf(plant: Plant) -> control.TransferFunction:
 
     The delay (``plant.model.delay_s``) is not included; combine it with ``control.pade`` if a
     rational approximation is needed.
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant artefact with a parametric ``model``.
+
+    Returns
+    -------
+    control.TransferFunction
+        Continuous-time P(s) without its delay (s in rad/s, SI units).
+
+    Raises
+    ------
+    InputError
+        As :func:`plant_model`: no parametric model, or several channels.
     """
     return plant_model(plant).to_control()
 
 
 def controller_tf(controller: Controller) -> control.TransferFunction:
-    """Feedback controller C(s) as ``control.TransferFunction``."""
+    """Feedback controller C(s) as ``control.TransferFunction``.
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact; its ``feedback`` block (num/den in descending powers of s) is
+        used.
+
+    Returns
+    -------
+    control.TransferFunction
+        Continuous-time C(s), plant input units per plant output unit (e.g. V/m).
+    """
     return feedback_model(controller).to_control()
 
 
@@ -125,9 +169,26 @@ def repetitive_filters(controller: Controller) -> RepetitiveFilters:
 
 
 def repetitive_tf(controller: Controller) -> control.TransferFunction:
-    """The repetitive controller W(z) = k L G / (1 - G) from the measured error e = r - y to
-    the correction w added to the reference, as a discrete ``control.TransferFunction``
-    (``dt`` = the sample period; order about N, the period in samples)."""
+    """The plug-in repetitive controller as a discrete ``control.TransferFunction``.
+
+    W(z) = k L G / (1 - G) maps the measured error e = r - y to the correction w added to the
+    reference; ``dt`` is the sample period and the order is about N, the period in samples.
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact with a ``repetitive`` design and ``discrete`` blocks.
+
+    Returns
+    -------
+    control.TransferFunction
+        W(z) with ``dt = 1 / sample_rate_hz`` (s).
+
+    Raises
+    ------
+    InputError
+        The controller has no repetitive design or no discrete blocks.
+    """
     import control
 
     w = repetitive_filters(controller).transfer()

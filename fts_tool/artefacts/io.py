@@ -74,14 +74,32 @@ def _format_validation_error(err: ValidationError) -> str:
 def parse_artefact(data: Any, kind: str | None = None, *, where: str = "artefact") -> BaseModel:
     """Validate a decoded JSON object as an artefact, checking its schema tag.
 
+    Older versions of a kind are upgraded step by step to the current one before validation
+    (strict: no type coercion).
+
     Parameters
     ----------
     data : object
         The decoded JSON (must be an object with a ``schema`` key).
     kind : str, optional
-        Expected kind ("plant", "controller", ...); any known kind when omitted.
+        Expected kind ("plant", "controller", "report", "mechanism"); any known kind when
+        omitted.
     where : str
         Name used in error messages (usually the file path).
+
+    Returns
+    -------
+    pydantic.BaseModel
+        The artefact model of the current version (``Plant``, ``Controller``, ``Report`` or
+        ``Mechanism``).
+
+    Raises
+    ------
+    SchemaError
+        The ``schema`` tag is missing, malformed, of another or unknown kind, or of a version
+        this fts cannot read.
+    InputError
+        ``data`` is not an object, or a field fails validation (the message names the field).
     """
     if not isinstance(data, dict):
         raise InputError(f"expected a JSON object, found {type(data).__name__}", where=where)
@@ -132,7 +150,26 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def decode_json(data: bytes, where: str) -> Any:
-    """UTF-8 JSON text as Python data; every failure is a one-line InputError."""
+    """UTF-8 JSON text as Python data; every failure is a one-line InputError.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's bytes (a UTF-8 byte-order mark is allowed).
+    where : str
+        Name used in error messages (usually the file path).
+
+    Returns
+    -------
+    object
+        The decoded JSON value.
+
+    Raises
+    ------
+    InputError
+        The bytes are not UTF-8, the text is empty or not JSON, nests too deeply, contains
+        ``NaN``/``Infinity`` or repeats a key within one object.
+    """
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as err:
@@ -165,7 +202,7 @@ def load_artefact(path: str | os.PathLike[str], kind: str | None = None) -> Base
 
     Parameters
     ----------
-    path : path
+    path : str or os.PathLike
         A regular file (at most 512 MiB) of UTF-8 JSON.
     kind : {"plant", "controller", "report", "mechanism"}, optional
         The kind expected; any when omitted.
@@ -174,6 +211,13 @@ def load_artefact(path: str | os.PathLike[str], kind: str | None = None) -> Base
     -------
     Plant, Controller, Report or Mechanism
         The current version of the model (older files are upgraded on reading).
+
+    Raises
+    ------
+    InputError
+        The file cannot be read, is too large, is not JSON, or a field is invalid.
+    SchemaError
+        The schema tag is missing, of another kind or of an unreadable version.
     """
     where = os.fspath(path)
     data = decode_json(read_input_bytes(path, max_bytes=MAX_ARTEFACT_BYTES), where)
@@ -181,18 +225,63 @@ def load_artefact(path: str | os.PathLike[str], kind: str | None = None) -> Base
 
 
 def dumps_artefact(model: BaseModel) -> str:
-    """Serialise an artefact to JSON text (schema tag first, ``None`` fields kept)."""
+    """Serialise an artefact to JSON text (schema tag first, ``None`` fields kept).
+
+    Parameters
+    ----------
+    model : pydantic.BaseModel
+        An artefact model (``Plant``, ``Controller``, ``Report``, ``Mechanism``).
+
+    Returns
+    -------
+    str
+        Indented JSON ending in a newline (non-finite numbers are refused by ``json``).
+    """
     data = model.model_dump(mode="json", by_alias=True)
     return json.dumps(data, indent=2, allow_nan=False) + "\n"
 
 
 def save_artefact(model: BaseModel, path: str | os.PathLike[str]) -> None:
-    """Write an artefact safely (temporary file + rename; see :mod:`fts_tool._files`)."""
+    """Write an artefact safely (temporary file + rename; see :mod:`fts_tool._files`).
+
+    Parameters
+    ----------
+    model : pydantic.BaseModel
+        The artefact to write (serialised by :func:`dumps_artefact`).
+    path : str or os.PathLike
+        The file to write; an existing file is replaced only once the new text is complete.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    InputError
+        The path cannot be written (e.g. its directory is missing or not writable, or a
+        directory is in its place).
+    """
     write_atomic(path, lambda: dumps_artefact(model))
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
-    """sha256 hex digest of a regular file."""
+    """sha256 hex digest of a regular file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to hash (read in 1 MiB chunks).
+
+    Returns
+    -------
+    str
+        64 lowercase hexadecimal characters.
+
+    Raises
+    ------
+    InputError
+        The path is missing, not a regular file or unreadable.
+    """
     check_input_file(path)
     h = hashlib.sha256()
     with open(path, "rb") as fh:
@@ -216,8 +305,28 @@ def _library_versions() -> dict[str, str]:
 def make_provenance(command: list[str] | None = None,
                     inputs: Mapping[str, str | os.PathLike[str]] | None = None, *,
                     digests: Mapping[str, str] | None = None) -> Provenance:
-    """Provenance for an artefact written now, with the sha256 of each input file (or the
-    ``digests`` given for inputs that are not files yet: path -> hex digest)."""
+    """Provenance for an artefact written now, with the sha256 of each input file.
+
+    Parameters
+    ----------
+    command : list of str, optional
+        The command line recorded; ``sys.argv`` when omitted.
+    inputs : mapping of str to path, optional
+        Input name -> file; each file is hashed and recorded under its path as given.
+    digests : mapping of str to str, optional
+        Path -> hex digest for inputs that are not files yet (e.g. written in the same run).
+
+    Returns
+    -------
+    Provenance
+        Tool version, UTC creation time (to the second), command, input hashes and the versions
+        of Python and the numerical libraries installed.
+
+    Raises
+    ------
+    InputError
+        An input file cannot be read.
+    """
     hashes = {str(p): file_sha256(p) for p in (inputs or {}).values()}
     hashes.update(digests or {})
     return Provenance(
@@ -230,12 +339,41 @@ def make_provenance(command: list[str] | None = None,
 
 
 def with_provenance(model: M, provenance: Provenance) -> M:
-    """Return a copy of ``model`` carrying ``provenance``."""
+    """Return a copy of ``model`` carrying ``provenance``.
+
+    Parameters
+    ----------
+    model : pydantic.BaseModel
+        An artefact model (it is not changed).
+    provenance : Provenance
+        The record to attach, e.g. from :func:`make_provenance`.
+
+    Returns
+    -------
+    pydantic.BaseModel
+        A copy of ``model`` of the same type with its ``provenance`` field replaced.
+    """
     return model.model_copy(update={"provenance": provenance})
 
 
 def json_schema(kind: str) -> dict[str, Any]:
-    """JSON Schema of the current version of an artefact kind."""
+    """JSON Schema of the current version of an artefact kind.
+
+    Parameters
+    ----------
+    kind : {"plant", "controller", "report", "mechanism"}
+        The artefact kind.
+
+    Returns
+    -------
+    dict
+        The JSON Schema (field aliases as written in the files; units in ``unit`` keys).
+
+    Raises
+    ------
+    InputError
+        ``kind`` is not a known artefact kind.
+    """
     if kind not in SCHEMAS:
         raise InputError(f"unknown artefact kind {kind!r}; expected one of: "
                          f"{', '.join(SCHEMAS)}", where="schema")

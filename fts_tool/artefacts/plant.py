@@ -104,7 +104,23 @@ class Fts3Params(Frozen):
 
 
 def fts3_coefficients(p: Fts3Params) -> tuple[list[float], list[float]]:
-    """num/den of Eq. 8 in descending powers of s."""
+    """num/den of the FTS paper's Eq. 8 in descending powers of s.
+
+    G(s) = gain w0^2 / ((1 + tau s)(s^2 + 2 zeta w0 s + w0^2)) with w0 = 2 pi f0_hz; with
+    ``tau_s = 0`` the first-order factor is left out (a second-order denominator).
+
+    Parameters
+    ----------
+    p : Fts3Params
+        Static gain (output per input unit), ``f0_hz`` (Hz), ``zeta`` and ``tau_s`` (s).
+
+    Returns
+    -------
+    num : list of float
+        ``[gain * w0**2]``.
+    den : list of float
+        Four coefficients (three with ``tau_s = 0``), s in rad/s.
+    """
     w0 = 2.0 * math.pi * p.f0_hz
     second = [1.0, 2.0 * p.zeta * w0, w0 * w0]
     if p.tau_s > 0:

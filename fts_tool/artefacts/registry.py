@@ -22,7 +22,23 @@ SCHEMAS: dict[str, tuple[int, type[BaseModel]]] = {
 
 
 def readable_versions(kind: str) -> list[int]:
-    """Every version of ``kind`` that loads (the current one and those with an upgrade)."""
+    """Every version of ``kind`` that loads (the current one and those with an upgrade).
+
+    Parameters
+    ----------
+    kind : str
+        A known artefact kind (a key of ``SCHEMAS``).
+
+    Returns
+    -------
+    list of int
+        The versions in increasing order, the current one last.
+
+    Raises
+    ------
+    KeyError
+        ``kind`` is not a known artefact kind.
+    """
     current = SCHEMAS[kind][0]
     older = sorted(v for k, v in UPGRADES if k == kind)
     return [*older, current]

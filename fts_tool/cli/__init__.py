@@ -112,7 +112,16 @@ from . import verify as _verify  # noqa: E402,F401
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point.
+
+    Runs the typer app and exits with its code (0 ok, 1 result unacceptable, 2 could not
+    run, 130 interrupted).
+
+    Returns
+    -------
+    None
+        It exits through ``SystemExit``.
+    """
     try:
         app()
     except KeyboardInterrupt:  # outside a command's boundary (parsing, start-up)

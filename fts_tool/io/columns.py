@@ -19,7 +19,22 @@ _BRACKETS = re.compile(r"^(?P<base>.*?)\s*[\[(](?P<unit>[^\])]+)[\])]\s*$")
 
 
 def split_unit(name: str) -> tuple[str, str | None]:
-    """(base, unit) of a column name; unit None when the name carries none we know."""
+    """(base, unit) of a column name; unit None when the name carries none we know.
+
+    A unit is read from brackets (``y [um]``) or after the last underscore (``y_um``).
+
+    Parameters
+    ----------
+    name : str
+        A column name.
+
+    Returns
+    -------
+    base : str
+        The name without its unit (``name`` itself when it carries none).
+    unit : str or None
+        The unit as written in the name (e.g. ``"um"``), None when there is no known one.
+    """
     m = _BRACKETS.match(name)
     if m:
         try:
@@ -46,7 +61,29 @@ class ColumnRef:
 
 def find_column(names: list[str], wanted: str, where: str, *, what: str = "column"
                 ) -> ColumnRef:
-    """The header column ``wanted`` names (exactly, or by its base name)."""
+    """The header column ``wanted`` names (exactly, or by its base name).
+
+    Parameters
+    ----------
+    names : list of str
+        The header's column names.
+    wanted : str
+        The name asked for; ``y`` also finds ``y_um`` or ``y [um]``.
+    where : str
+        Name used in error messages (the file).
+    what : str
+        What a column is called in messages (``"column"``, ``"array"``).
+
+    Returns
+    -------
+    ColumnRef
+        The column's index, its full name and the unit its name carries (or None).
+
+    Raises
+    ------
+    InputError
+        No column has that name, or several have that base name.
+    """
     if wanted in names:
         i = names.index(wanted)
         return ColumnRef(i, wanted, split_unit(wanted)[1])

@@ -73,9 +73,28 @@ def _is_numeric(line: str) -> bool:
 
 
 def read_header(path: str | os.PathLike[str]) -> CsvHeader:
-    """The header row of a CSV file (a regular file): the row of column names just above the
-    first row of numbers. Metadata lines an instrument writes above it (its name, a date,
-    channel settings: up to ``MAX_PREAMBLE_LINES``) are kept in ``preamble``."""
+    """The header row of a CSV file (a regular file).
+
+    The header is the row of column names just above the first row of numbers. Metadata lines
+    an instrument writes above it (its name, a date, channel settings: up to
+    ``MAX_PREAMBLE_LINES``) are kept in ``preamble``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file (comma, semicolon, tab or whitespace delimited; UTF-8).
+
+    Returns
+    -------
+    CsvHeader
+        The column names, the delimiter, the preamble lines and the byte offset of the data.
+
+    Raises
+    ------
+    InputError
+        The file is unreadable or empty, a line is too long, there is no header row or no
+        numeric row, or the header does not name every field of the data rows.
+    """
     where = os.fspath(path)
     check_input_file(path)
     try:
@@ -202,7 +221,28 @@ def _parse(text: str, header: CsvHeader, cols: list[int], where: str, row0: int
 
 def read_columns(path: str | os.PathLike[str], header: CsvHeader, cols: list[int]
                  ) -> list[NDArray[np.float64]]:
-    """The columns ``cols`` (indices into the header) as float arrays."""
+    """The columns ``cols`` (indices into the header) as float arrays.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file whose header is ``header``.
+    header : CsvHeader
+        From :func:`read_header`.
+    cols : list of int
+        Column indices to read.
+
+    Returns
+    -------
+    list of ndarray of float
+        One array per index in ``cols``, in the file's units (no conversion here).
+
+    Raises
+    ------
+    InputError
+        The file is unreadable, a row has the wrong number of fields or a non-number, or there
+        are no data rows.
+    """
     where = os.fspath(path)
     parts: list[list[NDArray[np.float64]]] = [[] for _ in cols]
     row0 = 1

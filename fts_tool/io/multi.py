@@ -87,8 +87,29 @@ def signal_columns(names: list[str], asked: list[str] | None, letter: str, where
 
 def parse_channel(text: str, outputs: tuple[str, ...], inputs: tuple[str, ...],
                   where: str = "${channel}") -> tuple[int, int]:
-    """(output index, input index) of a channel written ``OUT,IN``: names (``y2,u1``) or
-    1-based numbers (``2,1``)."""
+    """(output index, input index) of a channel written ``OUT,IN``: names (``y2,u1``) or 1-based
+    numbers (``2,1``).
+
+    Parameters
+    ----------
+    text : str
+        The channel, e.g. ``"y2,u1"`` or ``"2,1"``.
+    outputs, inputs : tuple of str
+        The record's output and input names.
+    where : str
+        Name used in error messages (the option).
+
+    Returns
+    -------
+    tuple of int
+        0-based (output, input) indices.
+
+    Raises
+    ------
+    InputError
+        ``text`` is not two comma-separated parts, or names an output or input the record
+        does not have.
+    """
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 2 or not all(parts):
         raise InputError(f"expected a channel as OUTPUT,INPUT (e.g. 'y1,u2' or '1,2'), found "

@@ -42,8 +42,25 @@ MAX_TOML_BYTES = 16 * 1024**2
 
 
 def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """A TOML file as a dict; a missing, special, oversized or malformed file is an
-    InputError naming it."""
+    """A TOML file as a dict; a missing, special, oversized or malformed file is an InputError
+    naming it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A regular UTF-8 TOML file.
+
+    Returns
+    -------
+    dict
+        The parsed tables (``tomllib``'s types: str, int, float, bool, datetime, list, dict).
+
+    Raises
+    ------
+    InputError
+        The file is missing, not a regular file, too large, unreadable, not UTF-8, not TOML, or
+        nested too deeply.
+    """
     import tomllib
 
     where = str(path)
@@ -238,6 +255,34 @@ def read_timeseries(path: str | os.PathLike[str], *, time_col: str = "t",
 
     The sample rate is ``fs`` when given, else 1/dt of the (uniform) ``time_col``, else a
     scalar array ``fs`` of an .npz/.mat file. Units: see the module docstring.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (``.csv``, ``.npz`` or ``.mat``).
+    time_col : str
+        The time column (its unit from its name, e.g. ``t_ms``; default s); read only when
+        ``fs`` is not given and the file stores none.
+    input_col, output_col : str
+        The input and output columns (or arrays).
+    force_col : str, optional
+        A collocated force column (IFF), read as ``TimeSeries.force``.
+    fs : float, optional
+        The sample rate, Hz.
+    input_unit, output_unit, force_unit : str, optional
+        Units of the values, overriding those the column names carry (default V, m, N).
+
+    Returns
+    -------
+    TimeSeries
+        The signals in SI units (V, m, N, ...) and the sample rate in Hz; ``notes`` say which
+        units were assumed.
+
+    Raises
+    ------
+    InputError
+        A missing or ambiguous column, an unknown or non-time unit, a non-finite value, or a
+        time column that is not uniform.
     """
     src = _Source(path)
     where = src.where
@@ -360,12 +405,34 @@ def read_series(path: str | os.PathLike[str] | list[str | os.PathLike[str]], *,
                 fs: float | None = None, input_unit: str | None = None,
                 output_unit: str | None = None, force_unit: str | None = None,
                 channel: str | None = None) -> TimeSeries | MultiSeries:
-    """A record of one or several inputs and outputs (:mod:`~fts_tool.io.multi`): one of
-    each is a :class:`TimeSeries`, more a :class:`MultiSeries`.
+    """A record of one or several inputs and outputs (:mod:`~fts_tool.io.multi`): one of each is a
+    :class:`TimeSeries`, more a :class:`MultiSeries`.
 
     ``path`` may be two .npy files (the input and the output arrays). A single input column
-    named among several numbered ones (``u1`` of ``u1, u2, u3``) is refused unless
-    ``channel`` names the channel to take from the FRF matrix of all of them.
+    named among several numbered ones (``u1`` of ``u1, u2, u3``) is refused unless ``channel``
+    names the channel to take from the FRF matrix of all of them.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or list of them
+        The file (``.csv``, ``.npz``, ``.mat``), or an input and an output ``.npy`` file.
+    time_col : str
+        The time column (used when ``fs`` is not given and the file stores none).
+    input_col, output_col : list of str, optional
+        The input and output columns (default ``u``/``y``, or every ``u1``, ``u2`` ...).
+    force_col : str, optional
+        A collocated force column (one input and one output only).
+    fs : float, optional
+        The sample rate, Hz.
+    input_unit, output_unit, force_unit : str, optional
+        Units of the values (default: from the column names, else V, m, N).
+    channel : str, optional
+        ``OUT,IN``: the one channel to take from multi-input data.
+
+    Returns
+    -------
+    TimeSeries or MultiSeries
+        The signals in SI units with the sample rate in Hz.
 
     Raises
     ------
@@ -466,11 +533,32 @@ def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col:
 
 def read_frf_csv(path: str | os.PathLike[str], *, input_unit: str | None = None,
                  output_unit: str | None = None) -> FrfTable:
-    """A measured FRF from a CSV file: a frequency column and real/imaginary parts or
-    magnitude and phase, with an optional coherence (in [0, 1], or percent) and ``sigma``
-    (the standard deviation of H per line, in H's units); the column names' units are used
-    (:mod:`~fts_tool.io.frf_formats`). H is converted to SI from the units its columns name,
-    or ``input_unit``/``output_unit`` (default V, m)."""
+    """A measured FRF from a CSV file.
+
+    The file has a frequency column and real/imaginary parts or magnitude and phase, with an
+    optional coherence (in [0, 1], or percent) and ``sigma`` (the standard deviation of H per
+    line, in H's units); the column names' units are used (:mod:`~fts_tool.io.frf_formats`).
+    H is converted to SI from the units its columns name, or ``input_unit``/``output_unit``
+    (default V, m).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file.
+    input_unit, output_unit : str, optional
+        Units of H's input and output when the column names carry none.
+
+    Returns
+    -------
+    FrfTable
+        Frequencies in Hz, H in SI output per input units (e.g. m/V).
+
+    Raises
+    ------
+    InputError
+        No frequency or response columns, non-finite values, frequencies that are not
+        increasing and positive, or magnitudes out of range.
+    """
     src = _Source(path)
     where, names = src.where, src.names
     layout = frf_layout(names, where)
@@ -520,8 +608,27 @@ def _check_freq(f: NDArray[np.float64], where: str, fname: str) -> None:
 
 def read_frf_arrays(path: str | os.PathLike[str], *, input_unit: str | None = None,
                     output_unit: str | None = None) -> FrfTable | FrfMatrix | None:
-    """A measured FRF from the arrays of an .npz/.mat file (or None when they hold none):
-    one channel as :class:`FrfTable`, several as :class:`FrfMatrix`."""
+    """A measured FRF from the arrays of an .npz/.mat file (or None when they hold none).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An ``.npz`` or ``.mat`` file with a frequency array (Hz) and a complex response
+        (shape (n,) or (n, outputs, inputs)), optionally a coherence.
+    input_unit, output_unit : str, optional
+        Units of H's input and output (default V, m).
+
+    Returns
+    -------
+    FrfTable or FrfMatrix or None
+        One channel as :class:`FrfTable`, several as :class:`FrfMatrix` (H in SI units,
+        frequencies in Hz); None when the file holds no FRF.
+
+    Raises
+    ------
+    InputError
+        Frequencies that are not increasing and positive, or responses out of range.
+    """
     src = _Source(path)
     assert src.arrays is not None
     found = frf_from_arrays(src.arrays, src.where)
@@ -544,8 +651,27 @@ def read_frf_arrays(path: str | os.PathLike[str], *, input_unit: str | None = No
 
 def read_uff(path: str | os.PathLike[str], *, input_unit: str | None = None,
              output_unit: str | None = None) -> FrfTable | FrfMatrix:
-    """FRF records of a universal file (dataset 58): one channel as :class:`FrfTable`,
-    several as :class:`FrfMatrix` (outputs and inputs named by node and direction)."""
+    """FRF records of a universal file (dataset 58).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.uff``/``.unv`` file.
+    input_unit, output_unit : str, optional
+        Units of H's input and output; default those the records name, else V and m.
+
+    Returns
+    -------
+    FrfTable or FrfMatrix
+        One channel as :class:`FrfTable`, several as :class:`FrfMatrix` (outputs and inputs
+        named by node and direction); H in SI units, frequencies in Hz.
+
+    Raises
+    ------
+    InputError
+        The file is missing, holds no dataset 58 record, or its frequencies or responses are
+        invalid.
+    """
     check_input_file(path)
     where = os.fspath(path)
     f, frfs, cohs, units, notes = read_uff58(path)
@@ -631,7 +757,20 @@ def read_measurement(path: str | os.PathLike[str] | list[str | os.PathLike[str]]
 
 
 def csv_text(names: list[str], data: NDArray[np.float64]) -> str:
-    """A header row and the columns of ``data`` as CSV text (10 significant digits)."""
+    """A header row and the columns of ``data`` as CSV text (10 significant digits).
+
+    Parameters
+    ----------
+    names : list of str
+        Column names of the header row.
+    data : (n, len(names)) ndarray of float
+        The rows.
+
+    Returns
+    -------
+    str
+        Comma-separated text with a trailing newline.
+    """
     import io
 
     buf = io.StringIO()

@@ -211,7 +211,27 @@ def _assign_zeros(nums: list[Array], dens: list[Array]) -> list[list[Array]] | N
 
 
 def realise(tf: Tf) -> StateSpace:
-    """Balanced controllable-canonical realisation of the rational part of ``tf``."""
+    """Balanced controllable-canonical realisation of the rational part of ``tf``.
+
+    The realisation is balanced by a diagonal similarity (``scipy.linalg.matrix_balance``)
+    so that SI coefficients do not give states of wildly different scales; the delay is left
+    out.
+
+    Parameters
+    ----------
+    tf : Tf
+        A proper continuous transfer function (s in rad/s).
+
+    Returns
+    -------
+    StateSpace
+        Continuous (``dt = 0``) A, B, C, D; no states for a static gain.
+
+    Raises
+    ------
+    InputError
+        ``tf`` is improper (numerator degree above the denominator's).
+    """
     from scipy.linalg import matrix_balance
     from scipy.signal import tf2ss
 
@@ -315,7 +335,31 @@ def _section(num: Array, den: Array) -> tuple[Array, Array, Array, float]:
 
 def c2d_ss(tf: Tf, sample_rate_hz: float, method: str = "zoh",
            prewarp_hz: float | None = None) -> StateSpace:
-    """Discretise the rational part of ``tf`` at ``sample_rate_hz`` (see the module doc)."""
+    """Discretise the rational part of ``tf`` at ``sample_rate_hz`` (see the module doc).
+
+    Parameters
+    ----------
+    tf : Tf
+        A proper continuous transfer function; its delay is not included.
+    sample_rate_hz : float
+        The sample rate, Hz (positive, finite).
+    method : {"zoh", "tustin"}
+        Zero-order-hold equivalent or bilinear map.
+    prewarp_hz : float, optional
+        Tustin only: the frequency (Hz, below Nyquist) where the discrete block matches the
+        continuous one exactly.
+
+    Returns
+    -------
+    StateSpace
+        The discrete system, ``dt = 1 / sample_rate_hz`` (s).
+
+    Raises
+    ------
+    InputError
+        An unknown method, a non-positive sample rate, a pre-warp frequency at or above
+        Nyquist, an improper ``tf``, or a state space that overflows.
+    """
     from scipy.signal import cont2discrete
 
     if method not in METHODS:
@@ -351,10 +395,11 @@ def c2d_ss(tf: Tf, sample_rate_hz: float, method: str = "zoh",
 
 def discretize(tf: Tf, sample_rate_hz: float, method: str = "tustin",
                prewarp_hz: float | None = None) -> SosDTf:
-    """``tf`` at ``sample_rate_hz`` as second-order sections (:class:`SosDTf`), from its
-    zeros and poles, never through one state space of the expanded polynomials (a PID with
-    three notches is an 8th-order polynomial whose companion form, discretised, came out
-    40 times off at a notch).
+    """``tf`` at ``sample_rate_hz`` as second-order sections (:class:`SosDTf`).
+
+    The sections come from its zeros and poles, never through one state space of the
+    expanded polynomials (a PID with three notches is an 8th-order polynomial whose companion
+    form, discretised, came out 40 times off at a notch).
 
     - ``tustin``: every zero and pole mapped by z = (k + s)/(k - s), k = 2/T (or
       w1/tan(w1 T/2) pre-warped at w1), the zeros at infinity to z = -1, the gain
@@ -363,6 +408,27 @@ def discretize(tf: Tf, sample_rate_hz: float, method: str = "tustin",
       cascade realisation (:func:`cascade_realise`), the finite eigenvalues of its system
       pencil (invariant zeros); the gain matched to its response at a point of the unit
       circle away from every root.
+
+    Parameters
+    ----------
+    tf : Tf
+        A proper continuous transfer function (delay-free).
+    sample_rate_hz : float
+        The sample rate, Hz.
+    method : {"tustin", "zoh"}
+        The map from s to z.
+    prewarp_hz : float, optional
+        Tustin only: the pre-warp frequency, Hz.
+
+    Returns
+    -------
+    SosDTf
+        Sections [b0, b1, b2, 1, a1, a2] with ``dt = 1 / sample_rate_hz``.
+
+    Raises
+    ------
+    InputError
+        As :func:`c2d_ss` (an invalid method, sample rate or pre-warp frequency).
     """
     c2d_ss(Tf([1.0], [1.0]), sample_rate_hz, method, prewarp_hz)  # validates the options
     dt = 1.0 / sample_rate_hz
@@ -473,9 +539,21 @@ def _discretize_ss(tf: Tf, sample_rate_hz: float, method: str,
 
 
 def sos(block: DTf) -> list[list[float]]:
-    """Second-order sections [b0, b1, b2, 1, a1, a2] of a discrete block: its own for a
-    :class:`SosDTf`, else from the roots of its polynomials (:func:`zpk_sections`, which
-    keeps a strictly proper block's delay)."""
+    """Second-order sections [b0, b1, b2, 1, a1, a2] of a discrete block.
+
+    A :class:`SosDTf` gives its own; any other :class:`DTf` is factored from the roots of its
+    polynomials (:func:`zpk_sections`, which keeps a strictly proper block's delay).
+
+    Parameters
+    ----------
+    block : DTf
+        A discrete block (descending powers of z).
+
+    Returns
+    -------
+    list of list of float
+        One row of six coefficients per section.
+    """
     if isinstance(block, SosDTf):
         return np.asarray(block.sections, float).tolist()
     num, den = trim(block.num), trim(block.den)

@@ -25,16 +25,24 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
     Parameters
     ----------
     f_min_hz, f_max_hz : float, Hz
+        The band, 0 < f_min_hz < f_max_hz.
     n : int
         Number of log-spaced points.
     systems : iterable of Tf or denominator coefficients, optional
         Their lightly damped poles (zeta < 0.2) inside the band are refined.
+    per_mode : int
+        Extra points per lightly damped mode.
     extra_hz : array_like, Hz, optional
         Frequencies added as they are.
 
     Returns
     -------
     omega : (m,) ndarray, rad/s, sorted and unique
+
+    Raises
+    ------
+    InputError
+        The band is empty or not positive.
     """
     if not (f_min_hz > 0 and f_max_hz > f_min_hz):
         raise InputError(f"expected 0 < f_min < f_max, found {f_min_hz} and {f_max_hz} Hz",

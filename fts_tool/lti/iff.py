@@ -69,8 +69,22 @@ class ForceLoopPlant:
 
 
 def single_dof_plant(p: SingleDof) -> ForceLoopPlant:
-    """Eqs. 3-7: G_dFa = 1/(M s^2 + c s + k), G_FsFa = 1 - K_a G_dFa, and with F_a = K_a delta
-    (Eq. 6) G_d = K_a G_dFa and G_Fsdelta = K_a G_FsFa."""
+    """The IFF paper's single-DOF plant, Eqs. 3-7.
+
+    G_dFa = 1/(M s^2 + c s + k), G_FsFa = 1 - K_a G_dFa, and with F_a = K_a delta (Eq. 6)
+    G_d = K_a G_dFa and G_Fsdelta = K_a G_FsFa.
+
+    Parameters
+    ----------
+    p : SingleDof
+        Mass (kg), flexure and actuator stiffness (N/m), damping (N s/m).
+
+    Returns
+    -------
+    ForceLoopPlant
+        Position G_d (m per m of actuator elongation) and force G_f (N per m) with ``physical``
+        set to ``p``.
+    """
     m, kf, ka, c = (p.mass_kg, p.flexure_stiffness_n_per_m, p.actuator_stiffness_n_per_m,
                     p.damping_n_s_per_m)
     den = np.array([m, c, ka + kf])
@@ -79,7 +93,22 @@ def single_dof_plant(p: SingleDof) -> ForceLoopPlant:
 
 
 def damping_loop_poly(plant: ForceLoopPlant, gain: float, beta: float) -> NDArray[np.float64]:
-    """s D_f (g_inf + beta) + K (N_f + beta D_f): closed-loop poles of the damping loop."""
+    """s D_f (g_inf + beta) + K (N_f + beta D_f): closed-loop poles of the damping loop (Eq. 15).
+
+    Parameters
+    ----------
+    plant : ForceLoopPlant
+        G_f = N_f / D_f is its force channel.
+    gain : float
+        K of the damping controller C_d2 = K / ((g_inf + beta) s).
+    beta : float
+        The feed-through beta of the damping loop.
+
+    Returns
+    -------
+    (n,) ndarray of float
+        The characteristic polynomial, descending powers of s (rad/s).
+    """
     nf, df = plant.force.num, plant.force.den
     g = plant.force_hf_gain
     return poly_add(poly_mul([1.0, 0.0], df) * (g + beta), gain * poly_add(nf, beta * df))
@@ -87,7 +116,22 @@ def damping_loop_poly(plant: ForceLoopPlant, gain: float, beta: float) -> NDArra
 
 def damping_loop_poles(plant: ForceLoopPlant, gain: float, beta: float
                        ) -> NDArray[np.complex128]:
-    """Roots of :func:`damping_loop_poly`, rad/s."""
+    """Roots of :func:`damping_loop_poly`, rad/s.
+
+    Parameters
+    ----------
+    plant : ForceLoopPlant
+        The position and force channels.
+    gain : float
+        K of the damping controller.
+    beta : float
+        The feed-through beta.
+
+    Returns
+    -------
+    ndarray of complex
+        The damping loop's closed-loop poles, rad/s.
+    """
     return roots(damping_loop_poly(plant, gain, beta))
 
 
@@ -98,6 +142,20 @@ def damping_loop_poles_batch(plant: ForceLoopPlant, gains: NDArray[np.float64], 
     The characteristic polynomial is a (g_inf + beta) + K b with a = s D_f and
     b = N_f + beta D_f; its companion matrices (as :func:`numpy.roots` builds them) are
     solved in one batched eigenvalue call.
+
+    Parameters
+    ----------
+    plant : ForceLoopPlant
+        The position and force channels.
+    gains : (m,) ndarray of float
+        Values of K.
+    beta : float
+        The feed-through beta.
+
+    Returns
+    -------
+    (m, n) ndarray of complex
+        Row i: the poles for ``gains[i]``, rad/s (unsorted).
     """
     nf, df = plant.force.num, plant.force.den
     a = poly_mul([1.0, 0.0], df) * (plant.force_hf_gain + beta)
@@ -116,7 +174,18 @@ def first_mode_damping(poles: NDArray[np.complex128]) -> float:
     """Damping of the first (lowest-frequency) complex pole pair: the mode IFF is tuned for.
 
     Higher modes keep their zero-pole interlacing and are damped too (Sec. 5.1), but less; the
-    design target is the first resonance, as in the paper's Tables 1-2. -1 for an unstable set.
+    design target is the first resonance, as in the paper's Tables 1-2.
+
+    Parameters
+    ----------
+    poles : ndarray of complex
+        Closed-loop poles, rad/s.
+
+    Returns
+    -------
+    float
+        zeta = -Re(p)/|p| of the lowest complex pole; 1 when every pole is real, -1 when a pole
+        is not in the open left half-plane.
     """
     if np.any(poles.real >= 0):
         return -1.0
@@ -128,7 +197,22 @@ def first_mode_damping(poles: NDArray[np.complex128]) -> float:
 
 
 def damped_plant(fp: ForceLoopPlant, gain: float, beta: float) -> Tf:
-    """u -> d with the damping loop closed: C_d2 G_d / (1 + C_d2 (G_f + beta))."""
+    """u -> d with the damping loop closed: C_d2 G_d / (1 + C_d2 (G_f + beta)).
+
+    Parameters
+    ----------
+    fp : ForceLoopPlant
+        The position and force channels.
+    gain : float
+        K of the damping controller C_d2 = K / ((g_inf + beta) s).
+    beta : float
+        The feed-through beta.
+
+    Returns
+    -------
+    Tf
+        The plant the tracking loop sees (common factors cancelled), s in rad/s.
+    """
     nd, dd = fp.position.num, fp.position.den
     df = fp.force.den
     # C_d2 G_d / (1 + C_d2 (G_f + beta)) = K N_d D_f / (D_d * char), char on D_f's basis
@@ -152,8 +236,26 @@ def _cancel_common(num: NDArray[np.float64], den: NDArray[np.float64]) -> Tf:
 
 
 def check_interlacing(force: Tf) -> None:
-    """Collocated force channels have alternating zeros and poles, zero first (IFF paper
-    Sec. 5.1, [22]); without it IFF is not guaranteed stable, so refuse."""
+    """Refuse a force channel without zero-pole interlacing.
+
+    Collocated force channels have alternating zeros and poles, zero first (IFF paper
+    Sec. 5.1, [22]); without it IFF is not guaranteed stable.
+
+    Parameters
+    ----------
+    force : Tf
+        The collocated force channel G_f.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    InputError
+        The zeros and poles (by frequency) do not alternate zero first, one is unstable, or the
+        DC gain is not positive.
+    """
     zeros, poles = force.zeros, force.poles
     zw = np.sort(np.abs(zeros[zeros.imag > 0]))
     pw = np.sort(np.abs(poles[poles.imag > 0]))

@@ -272,9 +272,34 @@ class LoopResult:
 def nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array, *,
                   open_loop_unstable: int = 0, origin_poles: int = 0,
                   max_points: int = 400_000) -> int:
-    """Closed-loop right-half-plane poles by the Nyquist criterion, on a grid refined until
-    every step of arg(1 + L) is below pi/8 and extended until |L| is small at the top and the
-    integrators dominate at the bottom (so the count is an integer by construction)."""
+    """Closed-loop right-half-plane poles by the Nyquist criterion, on a grid refined until every
+    step of arg(1 + L) is below pi/8 and extended until |L| is small at the top and the
+    integrators dominate at the bottom (so the count is an integer by construction).
+
+    Parameters
+    ----------
+    loop_fn : callable
+        L(j omega) for an array of omega (rad/s).
+    omega : (n,) ndarray of float
+        The starting grid, rad/s, increasing.
+    open_loop_unstable : int
+        Open-loop poles in the open right half-plane.
+    origin_poles : int
+        Open-loop poles at s = 0.
+    max_points : int
+        The refinement stops at this many grid points.
+
+    Returns
+    -------
+    int
+        The number of unstable closed-loop poles (0: stable).
+
+    Raises
+    ------
+    InputError
+        The loop passes through -1, or the count is still not an integer (see
+        :func:`nyquist_unstable_closed_loop_poles`).
+    """
     w = np.asarray(omega, float)
     lo, hi = w[0], w[-1]
     for _ in range(12):  # extend the ends
@@ -536,12 +561,31 @@ def _violations(m: Margins, specs: LoopSpecs) -> list[Violation]:
 def analyse_loop(c: Tf | DTf | InputLoop, view: PlantView, omega: Array,
                  specs: LoopSpecs | None = None, plant_values: CArray | None = None
                  ) -> LoopResult:
-    """Margins of C P on ``omega`` (crossings refined on the exact loop; an FRF is
-    interpolated between its lines), the closed-loop stability (exact for a sampled model or a
-    delay-free continuous one, else the Nyquist count) and the broken specs.
+    """Margins, closed-loop stability and broken specs of the loop C P on ``omega``.
 
-    ``c`` is the continuous controller for a continuous loop, the discrete one for a sampled
-    loop. ``plant_values``, when given, is ``view.response(omega)`` already computed.
+    Crossings are refined on the exact loop (an FRF is interpolated between its lines); the
+    stability is exact for a sampled model or a delay-free continuous one, else the Nyquist
+    count.
+
+    Parameters
+    ----------
+    c : Tf or DTf or InputLoop
+        The continuous controller for a continuous loop, the discrete one for a sampled loop,
+        or the input loop of a controller with a DOB.
+    view : PlantView
+        The plant as the loop sees it (model, FRF, sample rate, computation delay).
+    omega : (n,) ndarray of float
+        The grid, rad/s; it must resolve the plant's modes (:func:`frequency_grid`).
+    specs : LoopSpecs, optional
+        The specs to check; none when omitted.
+    plant_values : (n,) ndarray of complex, optional
+        ``view.response(omega)`` when already computed.
+
+    Returns
+    -------
+    LoopResult
+        The loop's values, its :class:`Margins`, its stability (``undecided`` says why when it
+        could not be decided) and the broken specs.
     """
     w = np.asarray(omega, float)
     pw = view.response(w) if plant_values is None else np.asarray(plant_values, complex)
@@ -605,13 +649,50 @@ class InputLoop:
 
 
 def input_loop_controller(c: Tf | DTf, q: Tf | DTf, q_inverse_plant: Tf | DTf) -> InputLoop:
-    """The :class:`InputLoop` of a feedback controller with a DOB (Q, Q/P_m)."""
+    """The :class:`InputLoop` of a feedback controller with a DOB (Q, Q/P_m).
+
+    Parameters
+    ----------
+    c : Tf or DTf
+        The feedback controller C.
+    q : Tf or DTf
+        The DOB's low-pass filter Q.
+    q_inverse_plant : Tf or DTf
+        Q/P_m, the filter times the inverse of the nominal model.
+
+    Returns
+    -------
+    InputLoop
+        The block u = -(C + Q/P_m) y / (1 - Q) (FTS paper Fig. 3).
+    """
     return InputLoop(c, q, q_inverse_plant)
 
 
 def controller_as_run(c: Tf, view: PlantView, method: str = "tustin",
                       prewarp_hz: float | None = None) -> Tf | DTf:
-    """``c`` for a continuous loop; its discretisation at the loop's rate for a sampled one."""
+    """``c`` for a continuous loop; its discretisation at the loop's rate for a sampled one.
+
+    Parameters
+    ----------
+    c : Tf
+        The continuous controller.
+    view : PlantView
+        The plant view; its ``sample_rate_hz`` decides continuous or sampled.
+    method : {"tustin", "zoh"}
+        The discretisation of a sampled loop.
+    prewarp_hz : float, optional
+        Tustin pre-warp frequency, Hz.
+
+    Returns
+    -------
+    Tf or DTf
+        ``c`` itself, or its discrete form at ``view.sample_rate_hz``.
+
+    Raises
+    ------
+    InputError
+        An invalid discretisation method or pre-warp frequency.
+    """
     if not view.sampled:
         return c
     assert view.sample_rate_hz is not None

@@ -219,6 +219,12 @@ def loop_margins(loop: LoopFn | ArrayLike, omega: ArrayLike) -> Margins:
     omega : (n,) array_like, rad/s
         Increasing grid; it must resolve every lightly damped mode
         (see :func:`fts_tool.lti.frequency_grid`).
+
+    Returns
+    -------
+    Margins
+        The reported margins (MATLAB conventions above) and every crossing; frequencies in
+        rad/s (``*_rad_s``), with Hz properties.
     """
     lp = _Loop(loop, omega)
     wc = lp.gain_crossings()
@@ -273,10 +279,22 @@ def nyquist_unstable_closed_loop_poles(L: ArrayLike, omega: ArrayLike, *,
     L : (n,) array_like of complex
         Loop response on ``omega``.
     omega : (n,) array_like, rad/s
+        Increasing grid on which ``L`` is given.
     open_loop_unstable : int
         P, the number of open-loop poles in the open right half-plane.
     origin_poles : int
         Number of open-loop poles at s = 0 (integrators).
+
+    Returns
+    -------
+    int
+        Z, the number of closed-loop poles in the open right half-plane (0: stable).
+
+    Raises
+    ------
+    InputError
+        1 + L is zero on the grid (marginally stable), or the count is not within 0.1 of an
+        integer (the grid does not resolve the loop).
     """
     g = 1.0 + np.asarray(L, dtype=complex)
     if np.any(np.abs(g) == 0):
@@ -300,6 +318,21 @@ def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3
     As MATLAB ``bandwidth``: relative to the DC gain, evaluated at s = j 1e-6 omega[0] when T is
     a function (at the lowest grid frequency for sampled data); ``inf`` when the response never
     drops that far on the grid.
+
+    Parameters
+    ----------
+    T : callable or (n,) array_like of complex
+        The closed loop T(j omega) as a function of omega (rad/s; the crossing is then
+        refined) or its values on ``omega``.
+    omega : (n,) array_like, rad/s
+        Increasing grid.
+    drop_db : float
+        The level below the low-frequency gain, dB (negative; -3 dB as MATLAB).
+
+    Returns
+    -------
+    float
+        The bandwidth in Hz (``inf`` when |T| stays above the level on the grid).
     """
     w = np.asarray(omega, dtype=float)
     fn = T if callable(T) else None

@@ -55,7 +55,24 @@ CArray = NDArray[np.complex128]
 
 
 def fir_response(taps: ArrayLike, first_power: int, omega: ArrayLike, dt: float) -> CArray:
-    """sum_i taps[i] z^{-(first_power + i)} at z = e^{j omega dt}."""
+    """sum_i taps[i] z^{-(first_power + i)} at z = e^{j omega dt}.
+
+    Parameters
+    ----------
+    taps : (k,) array_like of float
+        FIR coefficients.
+    first_power : int
+        The delay (in samples) of the first tap; negative for a lead.
+    omega : (n,) array_like
+        Frequencies, rad/s.
+    dt : float
+        The sample period, s.
+
+    Returns
+    -------
+    (n,) ndarray of complex
+        The FIR's response on ``omega``.
+    """
     c = np.asarray(taps, float)
     w = np.asarray(omega, float)
     powers = first_power + np.arange(c.size)
@@ -67,6 +84,21 @@ def lagrange_fractional_delay(fraction: float) -> Array:
 
     h_i = prod_{j != i} (D - j)/(i - j), D = 1 + fraction (the delay centred on the four taps,
     where the interpolator's magnitude stays at or below 1).
+
+    Parameters
+    ----------
+    fraction : float
+        The fractional part of the delay, in [0, 1) samples.
+
+    Returns
+    -------
+    (4,) ndarray of float
+        The taps (they sum to 1).
+
+    Raises
+    ------
+    InputError
+        ``fraction`` is outside [0, 1).
     """
     if not 0.0 <= fraction < 1.0:
         raise InputError(f"expected a fraction of a sample in [0, 1), found {fraction}",
@@ -203,9 +235,26 @@ class RepetitiveFilters:
 
 def tracking_closed_loop(blocks: dict[str, DTf] | dict[str, Tf], plant_values: CArray,
                          omega: Array) -> CArray:
-    """Reference -> output of the designed loop with every block it has (FTS paper Fig. 3):
+    """Reference -> output of the designed loop with every block it has (FTS paper Fig. 3).
+
     (C + F) P / (1 - Q_d + P (C + Q_d/P_m)) with the DOB (Q_d, Q_d/P_m), (C + F) P / (1 + C P)
-    without; F = 0 without feedforward."""
+    without; F = 0 without feedforward.
+
+    Parameters
+    ----------
+    blocks : dict of str to DTf or Tf
+        ``feedback`` and optionally ``feedforward``, ``dob_q`` and ``dob_q_inverse_plant``
+        (discrete blocks for a sampled loop, continuous ones for a continuous loop).
+    plant_values : (n,) ndarray of complex
+        The plant's response on ``omega`` as the loop sees it.
+    omega : (n,) ndarray of float
+        Frequencies, rad/s.
+
+    Returns
+    -------
+    (n,) ndarray of complex
+        The closed loop r -> y on ``omega``.
+    """
     w = np.asarray(omega, float)
     pw = np.asarray(plant_values, complex)
     cw = blocks["feedback"].response(w)

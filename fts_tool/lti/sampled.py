@@ -133,7 +133,31 @@ def _phi_gamma(ss: StateSpace, t1: float, t2: float) -> tuple[Array, Array]:
 
 
 def zoh_plant(tf: Tf, sample_rate_hz: float, delay_s: float | None = None) -> ZohPlant:
-    """The exact ZOH equivalent of ``tf`` (its delay, or ``delay_s`` when given) at a rate."""
+    """The exact ZOH equivalent of ``tf`` (its delay, or ``delay_s`` when given) at a rate.
+
+    The delay is split into d whole samples and a fraction theta; the fraction enters through
+    two input matrices (``gamma0``, ``gamma1``), so no Pade approximation is made.
+
+    Parameters
+    ----------
+    tf : Tf
+        The continuous plant P(s) (its rational part is realised as a cascade).
+    sample_rate_hz : float
+        The loop's sample rate, Hz.
+    delay_s : float, optional
+        The delay, s, instead of ``tf.delay_s``.
+
+    Returns
+    -------
+    ZohPlant
+        x[k+1] = Phi x[k] + Gamma0 u[k-d] + Gamma1 u[k-d-1], y = c x + d_direct u[k-d].
+
+    Raises
+    ------
+    InputError
+        A non-positive sample rate, a negative delay, a delay longer than the sampled model
+        holds, or a matrix exponential that overflows.
+    """
     if not (np.isfinite(sample_rate_hz) and sample_rate_hz > 0):
         raise InputError(f"expected a positive sample rate, found {sample_rate_hz} Hz",
                          where="${sample_rate_hz}")
@@ -171,6 +195,22 @@ def frf_zoh(freq_hz: ArrayLike, h: ArrayLike, sample_rate_hz: float,
     """A measured FRF seen through a ZOH (and a delay): H(jw) (1 - e^{-jwT})/(jwT) e^{-jw t}.
 
     Aliasing is ignored: valid well below the Nyquist frequency.
+
+    Parameters
+    ----------
+    freq_hz : (n,) array_like
+        The FRF's frequencies, Hz.
+    h : (n,) array_like of complex
+        H on ``freq_hz``.
+    sample_rate_hz : float
+        The rate of the hold, Hz (T = 1/sample_rate_hz).
+    extra_delay_s : float
+        A further delay t, s.
+
+    Returns
+    -------
+    (n,) ndarray of complex
+        The response of hold, plant and delay on ``freq_hz``.
     """
     w = 2 * np.pi * np.asarray(freq_hz, dtype=float)
     T = 1.0 / sample_rate_hz
@@ -180,9 +220,25 @@ def frf_zoh(freq_hz: ArrayLike, h: ArrayLike, sample_rate_hz: float,
 
 
 def tustin_s(omega: ArrayLike, sample_rate_hz: float, prewarp_hz: float | None) -> CArray:
-    """The s that Tustin (pre-warped at ``prewarp_hz``) maps e^{j omega T} to:
-    j c tan(omega T/2), c = 2/T or w1/tan(w1 T/2). A continuous controller C(s) discretised
-    that way has C_d(e^{j omega T}) = C(tustin_s(omega)) exactly."""
+    """The s that Tustin (pre-warped at ``prewarp_hz``) maps e^{j omega T} to.
+
+    s = j c tan(omega T/2), c = 2/T or w1/tan(w1 T/2). A continuous controller C(s)
+    discretised that way has C_d(e^{j omega T}) = C(tustin_s(omega)) exactly.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies, rad/s.
+    sample_rate_hz : float
+        The sample rate, Hz.
+    prewarp_hz : float or None
+        The pre-warp frequency, Hz; None or 0 for the plain bilinear map.
+
+    Returns
+    -------
+    ndarray of complex
+        Purely imaginary s, rad/s, of the shape of ``omega``.
+    """
     w = np.asarray(omega, dtype=float)
     T = 1.0 / sample_rate_hz
     if prewarp_hz:
@@ -209,9 +265,26 @@ class TustinDTf(DTf):
 
 
 def tustin_dtf(c: Tf, sample_rate_hz: float, prewarp_hz: float | None = None) -> TustinDTf:
-    """The Tustin image of ``c`` by substituting s = k (z - 1)/(z + 1) in its polynomials
-    (k = 2/T, or w1/tan(w1 T/2) pre-warped), for the few-pole controllers of a design; the
-    deployed blocks go through :func:`fts_tool.lti.discretize` (a balanced state space)."""
+    """The Tustin image of ``c``: s = k (z - 1)/(z + 1) substituted in its polynomials.
+
+    k = 2/T, or w1/tan(w1 T/2) pre-warped; meant for the few-pole controllers of a design; the
+    deployed blocks go through :func:`fts_tool.lti.discretize` (second-order sections).
+
+    Parameters
+    ----------
+    c : Tf
+        The continuous controller (its delay, if any, is dropped).
+    sample_rate_hz : float
+        The sample rate, Hz.
+    prewarp_hz : float, optional
+        The pre-warp frequency, Hz.
+
+    Returns
+    -------
+    TustinDTf
+        z-domain coefficients (den[0] = 1) whose response is evaluated exactly as
+        C(tustin_s(omega)).
+    """
     from .tf import poly_add, poly_mul
 
     T = 1.0 / sample_rate_hz
@@ -239,7 +312,24 @@ def tustin_dtf(c: Tf, sample_rate_hz: float, prewarp_hz: float | None = None) ->
 
 def loop_response(controller: DTf, plant: ZohPlant | CArray, omega: ArrayLike,
                   computation_delay_samples: int = 0) -> CArray:
-    """L_d = C_d z^{-m} P_d on ``omega`` (rad/s); ``plant`` a ZohPlant or P_d values."""
+    """L_d = C_d z^{-m} P_d on ``omega`` (rad/s); ``plant`` a ZohPlant or P_d values.
+
+    Parameters
+    ----------
+    controller : DTf
+        The discrete controller C_d (its ``dt`` is the loop's sample period).
+    plant : ZohPlant or (n,) ndarray of complex
+        The exact ZOH plant, or its values P_d on ``omega``.
+    omega : (n,) array_like
+        Frequencies, rad/s.
+    computation_delay_samples : int
+        m, whole samples between measuring and applying the command.
+
+    Returns
+    -------
+    (n,) ndarray of complex
+        The sampled loop's response on ``omega``.
+    """
     w = np.asarray(omega, dtype=float)
     pd = plant.response(w) if isinstance(plant, ZohPlant) else np.asarray(plant, dtype=complex)
     z = np.exp(1j * w * controller.dt)
@@ -390,9 +480,24 @@ def feedback_matrix(ap: Array, bp: Array, cp: Array, dp: float, k: StateSpace,
 
 def closed_loop_eigenvalues(controller: DTf | StateSpace, plant: ZohPlant,
                             computation_delay_samples: int = 0) -> CArray:
-    """Eigenvalues of the sampled unity-feedback loop u = C_d z^-m (r - y): stable when
-    every one lies strictly inside the unit circle. ``controller`` is one block or the
-    state space of several (:func:`controller_state_space`)."""
+    """Eigenvalues of the sampled unity-feedback loop u = C_d z^-m (r - y).
+
+    The loop is stable when every one lies strictly inside the unit circle.
+
+    Parameters
+    ----------
+    controller : DTf or StateSpace
+        One block, or the discrete state space of several (:func:`controller_state_space`).
+    plant : ZohPlant
+        The exact ZOH equivalent of the plant with its delay line.
+    computation_delay_samples : int
+        m, the computation delay in samples.
+
+    Returns
+    -------
+    ndarray of complex
+        The eigenvalues in the z-plane (plant, delay line and controller states).
+    """
     ap, bp, cp, dp = zoh_state_space(plant)
     k = controller if isinstance(controller, StateSpace) else dtf_state_space(controller)
     a = feedback_matrix(ap, bp, cp, dp, k, computation_delay_samples)

@@ -38,32 +38,87 @@ CArray = NDArray[np.complex128]
 
 
 def trim(p: ArrayLike) -> Array:
-    """Coefficients with leading zeros removed (``[0.]`` for the zero polynomial)."""
+    """Coefficients with leading zeros removed (``[0.]`` for the zero polynomial).
+
+    Parameters
+    ----------
+    p : array_like of float
+        Polynomial coefficients, descending powers.
+
+    Returns
+    -------
+    ndarray of float
+        At least one coefficient; the first non-zero unless the polynomial is zero.
+    """
     a = np.atleast_1d(np.asarray(p, dtype=float))
     nz = np.flatnonzero(a)
     return a[nz[0]:] if nz.size else np.zeros(1)
 
 
 def poly_mul(a: ArrayLike, b: ArrayLike) -> Array:
-    """Product of two polynomials (descending powers)."""
+    """Product of two polynomials (descending powers).
+
+    Parameters
+    ----------
+    a, b : array_like of float
+        Coefficients, descending powers.
+
+    Returns
+    -------
+    ndarray of float
+        The coefficients of a b.
+    """
     return np.convolve(trim(a), trim(b))
 
 
 def poly_add(a: ArrayLike, b: ArrayLike) -> Array:
-    """Sum of two polynomials (descending powers)."""
+    """Sum of two polynomials (descending powers).
+
+    Parameters
+    ----------
+    a, b : array_like of float
+        Coefficients, descending powers (of any lengths).
+
+    Returns
+    -------
+    ndarray of float
+        The coefficients of a + b, leading zeros removed.
+    """
     x, y = trim(a), trim(b)
     n = max(x.size, y.size)
     return trim(np.pad(x, (n - x.size, 0)) + np.pad(y, (n - y.size, 0)))
 
 
 def roots(poly: ArrayLike) -> CArray:
-    """Roots of a polynomial (descending powers) as a complex array."""
+    """Roots of a polynomial (descending powers) as a complex array.
+
+    Parameters
+    ----------
+    poly : array_like of float
+        Coefficients, descending powers.
+
+    Returns
+    -------
+    ndarray of complex
+        The roots (empty for a constant).
+    """
     p = trim(poly)
     return np.asarray(np.roots(p), dtype=complex) if p.size > 1 else np.zeros(0, complex)
 
 
 def is_hurwitz(poly: ArrayLike) -> bool:
-    """All roots strictly in the open left half-plane."""
+    """All roots strictly in the open left half-plane.
+
+    Parameters
+    ----------
+    poly : array_like of float
+        Coefficients, descending powers.
+
+    Returns
+    -------
+    bool
+        True when every root has Re < 0 (a constant is Hurwitz).
+    """
     p = trim(poly)
     if p.size == 1:
         return True
@@ -71,7 +126,18 @@ def is_hurwitz(poly: ArrayLike) -> bool:
 
 
 def origin_poles(den: ArrayLike) -> int:
-    """Number of roots at s = 0 (trailing zero coefficients)."""
+    """Number of roots at s = 0 (trailing zero coefficients).
+
+    Parameters
+    ----------
+    den : array_like of float
+        Denominator coefficients, descending powers.
+
+    Returns
+    -------
+    int
+        The multiplicity of the root at the origin (integrators).
+    """
     d = trim(den)
     n = 0
     while n < d.size - 1 and d[d.size - 1 - n] == 0.0:
@@ -80,7 +146,18 @@ def origin_poles(den: ArrayLike) -> int:
 
 
 def rhp_poles(den: ArrayLike) -> int:
-    """Number of roots with Re > 0 (relative tolerance 1e-9)."""
+    """Number of roots with Re > 0 (relative tolerance 1e-9).
+
+    Parameters
+    ----------
+    den : array_like of float
+        Denominator coefficients, descending powers.
+
+    Returns
+    -------
+    int
+        Roots p with Re p > 1e-9 max(1, |p|).
+    """
     d = trim(den)
     if d.size <= 1:
         return 0
@@ -314,6 +391,23 @@ def butterworth(order: int, cutoff_rad_s: float) -> Tf:
 
     Eq. 12 writes (tau s + 1)((tau s)^2 + tau s + 1) with tau = 1/omega_c: the third-order
     Butterworth. (The paper's "tau = 2 pi / omega" is a typo; see docs/reproduction.md.)
+
+    Parameters
+    ----------
+    order : int
+        Filter order, >= 1.
+    cutoff_rad_s : float
+        The -3 dB frequency omega_c, rad/s.
+
+    Returns
+    -------
+    Tf
+        1 / B(s / omega_c) with B the normalised Butterworth polynomial.
+
+    Raises
+    ------
+    InputError
+        ``order`` is below 1.
     """
     if order < 1:
         raise InputError(f"expected a filter order >= 1, found {order}", where="filter")
@@ -325,6 +419,17 @@ def butterworth(order: int, cutoff_rad_s: float) -> Tf:
 
 
 def closed_loop_den(c: Tf, p: Tf) -> Array:
-    """Characteristic polynomial D_c D_p + N_c N_p of the unity-feedback loop C P."""
+    """Characteristic polynomial D_c D_p + N_c N_p of the unity-feedback loop C P.
+
+    Parameters
+    ----------
+    c, p : Tf
+        Controller and plant (their delays are not included).
+
+    Returns
+    -------
+    ndarray of float
+        Coefficients, descending powers of s.
+    """
     return poly_add(poly_mul(c.den, p.den), poly_mul(c.num, p.num))
 

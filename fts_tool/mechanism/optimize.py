@@ -145,7 +145,26 @@ def _table(data: dict[str, Any], table: str, where: str) -> dict[str, float]:
 
 
 def load_config(path: str | os.PathLike[str] | None) -> OptimizeConfig:
-    """Read an optimisation config (TOML); tables left out take the paper's values."""
+    """Read an optimisation config (TOML); tables left out take the paper's values.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        A TOML file with any of the tables ``design``, ``bounds``, ``targets``, ``weights``,
+        ``constraints``, ``material``, ``actuator``, ``fatigue``, ``template`` (SI values:
+        m, Pa, kg/m^3, Hz); ``None`` gives the FTS paper's configuration.
+
+    Returns
+    -------
+    OptimizeConfig
+        The paper's configuration updated with the file's tables (``source`` = the path).
+
+    Raises
+    ------
+    InputError
+        The file is missing or not TOML, a table or key is unknown, a value is not a number,
+        the template is not a packaged name, or the design is outside its bounds.
+    """
     cfg = OptimizeConfig()
     if path is None:
         return cfg

@@ -126,6 +126,19 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
         ``progress(stage, done, total)`` (:mod:`fts_tool.progress`) after every DE
         generation ("differential evolution: best O = ..."), and as the tolerance study, the
         Pareto set and the FE check advance.
+
+    Returns
+    -------
+    OptimizeRun
+        The ``fts.mechanism`` artefact (without provenance) with the mechanism, its
+        performance, the DE history and the FE result.
+
+    Raises
+    ------
+    InputError
+        An option is out of range (e.g. ``workers < 1``, an unknown ``fe_plane``), or the
+        design has no usable first mode or stroke, or ``check_fe`` is asked without the
+        optional ``fe`` extra installed.
     """
     _validate(seed, maxiter, popsize, workers, tolerance_m, pareto, fe_plane)
     cfg = cfg or OptimizeConfig()

@@ -25,6 +25,10 @@ def prepare_matplotlib() -> None:
       MPLCONFIGDIR it logs that it made a temporary cache directory, which Python's
       last-resort handler printed on standard error (lines beside fts's own, even with
       ``-q``). An application that configures logging still receives them.
+
+    Returns
+    -------
+    None
     """
     global _PREPARED
     if _PREPARED:
@@ -42,7 +46,19 @@ def prepare_matplotlib() -> None:
 
 
 def new_figure(**kwargs: Any) -> Any:
-    """A ``Figure`` with the Agg canvas (``figsize`` etc. as for ``plt.figure``)."""
+    """A ``Figure`` with the Agg canvas (``figsize`` etc. as for ``plt.figure``).
+
+    Parameters
+    ----------
+    **kwargs
+        Keyword arguments of ``matplotlib.figure.Figure`` (``figsize`` in inches, ``dpi``,
+        ``layout`` ...).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure not registered with pyplot (no GUI backend, no global state).
+    """
     prepare_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -53,7 +69,20 @@ def new_figure(**kwargs: Any) -> Any:
 
 
 def figure_bytes(fig: Any, fmt: str = "png") -> bytes:
-    """The figure rendered as PNG, SVG or PDF bytes."""
+    """The figure rendered as PNG, SVG or PDF bytes.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (e.g. from :func:`new_figure`).
+    fmt : {"png", "svg", "pdf"}
+        The file format; raster images at 120 dpi.
+
+    Returns
+    -------
+    bytes
+        The rendered file.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=120)
     return buf.getvalue()

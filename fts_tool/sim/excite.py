@@ -14,7 +14,34 @@ __all__ = ["chirp", "multisine"]
 
 def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: float
           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Linear sweep from f_start to f_stop (the FTS paper's 10 Hz -> 5 kHz, 1 V)."""
+    """Linear sweep from f_start to f_stop (the FTS paper's 10 Hz -> 5 kHz, 1 V).
+
+    u(t) = amplitude sin(2 pi (f_start t + k t^2 / 2)), k = (f_stop - f_start) / duration.
+
+    Parameters
+    ----------
+    f_start, f_stop : float
+        Start and stop frequencies, Hz.
+    duration : float
+        Length of the sweep, s.
+    fs : float
+        Sample rate, Hz.
+    amplitude : float
+        Peak value, in the plant's input units (e.g. V).
+
+    Returns
+    -------
+    t : ndarray of float
+        Sample times, s (round(duration fs) samples).
+    u : ndarray of float
+        The sweep.
+
+    Raises
+    ------
+    InputError
+        A non-finite or out-of-range argument (f_start not below f_stop, a non-positive
+    duration, amplitude or sample rate).
+    """
     _check(f_start, f_stop, duration, fs, amplitude)
     t = np.arange(int(round(duration * fs))) / fs
     k = (f_stop - f_start) / duration
@@ -24,9 +51,41 @@ def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: 
 def multisine(f_start: float, f_stop: float, duration: float, fs: float, amplitude: float,
               *, periods: int = 1, seed: int = 0) -> tuple[NDArray[np.float64],
                                                            NDArray[np.float64], int]:
-    """Random-phase multisine, flat amplitude spectrum on every line from f_start to f_stop of
-    a period of ``duration`` s, repeated ``periods`` times; scaled to peak ``amplitude``.
-    Returns (t, u, period_samples)."""
+    """Random-phase multisine with a flat amplitude spectrum.
+
+    Every DFT line from f_start to f_stop of a period of ``duration`` s carries the same
+    amplitude and a phase drawn from ``np.random.default_rng(seed)``; the period is repeated
+    ``periods`` times and scaled to peak ``amplitude``.
+
+    Parameters
+    ----------
+    f_start, f_stop : float
+        The excited band, Hz.
+    duration : float
+        Length of one period, s (the line spacing is 1/duration Hz).
+    fs : float
+        Sample rate, Hz.
+    amplitude : float
+        Peak value, in the plant's input units.
+    periods : int
+        Number of repetitions of the period.
+    seed : int
+        Seed of the random phases.
+
+    Returns
+    -------
+    t : ndarray of float
+        Sample times, s.
+    u : ndarray of float
+        The signal.
+    period_samples : int
+        Samples per period.
+
+    Raises
+    ------
+    InputError
+        A non-finite or out-of-range argument, or no DFT line between f_start and f_stop.
+    """
     _check(f_start, f_stop, duration, fs, amplitude, periods, seed)
     n = int(round(duration * fs))
     lines = np.arange(n // 2 + 1)

@@ -97,7 +97,25 @@ class BoucWen:
 
 
 def hysteresis_strength(model: BoucWen, half_span: float, n: int = 2000) -> float:
-    """Widest branch gap of v - h over a full-span cycle, relative to the span of v - h."""
+    """Widest branch gap of v - h over a full-span cycle, relative to the span of v - h.
+
+    The third of three sine cycles of amplitude ``half_span`` (the steady state) is compared
+    on its rising and falling branches.
+
+    Parameters
+    ----------
+    model : BoucWen
+        The hysteresis model (h is its output).
+    half_span : float
+        Amplitude of the input cycle, in the model's input units.
+    n : int
+        Samples per cycle.
+
+    Returns
+    -------
+    float
+        The strength as a fraction of the span (0: no hysteresis).
+    """
     t = np.linspace(0, 3, 3 * n + 1)
     v = half_span * np.sin(2 * np.pi * t)
     out = v - model.run(v)

@@ -134,6 +134,22 @@ def harmonic_reference(t: Array, frequency_hz: float, amplitude: float, harmonic
     The amplitudes fall as 1/n (the harmonics of a tool path fall off); Schroeder's phases
     phi_n = -pi n (n - 1)/H keep the peak low for a given power. H = 1 is the sine of the FTS
     paper's Fig. 7.
+
+    Parameters
+    ----------
+    t : ndarray of float
+        Times, s.
+    frequency_hz : float
+        F, the fundamental, Hz.
+    amplitude : float
+        The peak of r over a period, m.
+    harmonics : int
+        H, the number of harmonics.
+
+    Returns
+    -------
+    ndarray of float
+        r at ``t``, m.
     """
     n = np.arange(1, harmonics + 1, dtype=float)
     phases = -np.pi * n * (n - 1) / harmonics
@@ -176,14 +192,42 @@ def make_periodic_scenario(*, sample_rate_hz: float, frequency_hz: float, revolu
                            amplitude: float = 5e-6, harmonics: int = 1,
                            surface: Surface | None = None, feed_m: float = 0.0
                            ) -> PeriodicScenario:
-    """The periodic scenario: ``revolutions`` revolutions at ``frequency_hz`` (the spindle's
-    revolutions per second), sampled at ``sample_rate_hz``.
+    """The periodic scenario: ``revolutions`` revolutions at ``frequency_hz``, sampled at
+    ``sample_rate_hz``.
 
     Without ``surface``: :func:`harmonic_reference` with ``harmonics`` harmonics and peak
     ``amplitude``. With one: the FTS command that cuts it (:func:`fts_tool.sim.surface.
     tool_path`), starting at its aperture radius and moving in by ``feed_m`` per revolution.
     Figures are taken after the first revolution; the steady state is the last tenth of the
     revolutions (at least one).
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        The loop's sample rate, Hz.
+    frequency_hz : float
+        The spindle's revolutions per second, Hz.
+    revolutions : int
+        Number of revolutions simulated.
+    amplitude : float
+        Peak of the harmonic reference, m (unused with ``surface``).
+    harmonics : int
+        Harmonics of the reference (unused with ``surface``).
+    surface : Surface, optional
+        A freeform surface to cut instead of the harmonic reference.
+    feed_m : float
+        Radial feed per revolution, m (with ``surface``).
+
+    Returns
+    -------
+    PeriodicScenario
+        The scenario with its revolution length in samples and its steady-state revolutions.
+
+    Raises
+    ------
+    InputError
+        An invalid rate, frequency, revolution or harmonic count, a cut that reaches the
+        centre, or a reference that does not move.
     """
     n = _check_periodic(sample_rate_hz, frequency_hz, revolutions, harmonics)
     t = np.arange(n) / sample_rate_hz

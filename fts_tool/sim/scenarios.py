@@ -32,7 +32,7 @@ class Scenario:
 def make_scenario(name: str, *, sample_rate_hz: float, frequency_hz: float, amplitude: float,
                   duration_s: float | None, disturbance_amplitude: float = 0.0,
                   seed: int = 0) -> Scenario:
-    """Build a scenario.
+    """Build a reference scenario for the simulated tracking.
 
     - ``sine`` (FTS paper Fig. 7: 100 Hz, 5 um), ``triangle`` (IFF paper Fig. 14): metrics after
       the first period.
@@ -43,6 +43,34 @@ def make_scenario(name: str, *, sample_rate_hz: float, frequency_hz: float, ampl
       short, plus an input-equivalent cutting disturbance: a force proportional to the depth of
       cut (``disturbance_amplitude`` at full depth, default 0.5 V, the order of the paper's
       DOB output, Fig. 10c) with 10 % seeded broadband noise.
+
+    Parameters
+    ----------
+    name : {"sine", "triangle", "step", "cutting"}
+        The scenario (``SCENARIOS``).
+    sample_rate_hz : float
+        The loop's sample rate, Hz.
+    frequency_hz : float
+        The reference frequency, Hz (below Nyquist except for ``step``).
+    amplitude : float
+        Peak reference, in the plant's output units (m).
+    duration_s : float or None
+        Simulated time, s; None: five periods, at least 20 ms.
+    disturbance_amplitude : float
+        The cutting disturbance at full depth, in the plant's input units.
+    seed : int
+        Seed of the cutting disturbance's noise.
+
+    Returns
+    -------
+    Scenario
+        Time, reference, input disturbance, the settling time before metrics and the span.
+
+    Raises
+    ------
+    InputError
+        An unknown name, a non-positive or non-finite frequency, amplitude or sample rate, a
+        frequency at or above Nyquist, or fewer than 20 or too many samples.
     """
     if name not in SCENARIOS:
         raise InputError(f"unknown scenario {name!r}; expected one of: {', '.join(SCENARIOS)}",

@@ -117,8 +117,26 @@ class StateSpaceLike(Protocol):
 
 
 def stack_plants(models: Sequence[StateSpaceLike], input_delay: int = 0) -> DiscretePlant:
-    """Batch of discrete SISO plants of equal order (e.g. from :func:`fts_tool.lti.c2d_ss`),
-    behind ``input_delay`` whole samples."""
+    """Batch of discrete SISO plants of equal order behind ``input_delay`` whole samples.
+
+    Parameters
+    ----------
+    models : sequence of state-space-like
+        Discrete systems with A (n, n), B (n,), C (n,) and scalar D (e.g. from
+        :func:`fts_tool.lti.c2d_ss`), all of the same order n.
+    input_delay : int
+        Whole samples of delay at the plants' input.
+
+    Returns
+    -------
+    DiscretePlant
+        A (b, n, n), B (b, n), C (b, n), D (b,) for the b models.
+
+    Raises
+    ------
+    InputError
+        The models are not all of the same order.
+    """
     orders = {np.asarray(m.A).shape[0] for m in models}
     if len(orders) != 1:
         raise InputError(f"expected plants of equal order in a batch, found orders "
@@ -315,7 +333,7 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
                  saturation: float | None = None, noise: NDArray[np.float64] | None = None,
                  computation_delay_samples: int = 0, divergence_limit: float | None = None,
                  sample_rate_hz: float, repetitive: Corrector | None = None) -> SimResult:
-    """PID (+ feedforward F_c r) (+ DOB: d = (Q/P_m) y - Q u, u = u_c - d), Fig. 3.
+    """PID (+ feedforward F_c r) (+ DOB: d = (Q/P_m) y - Q u, u = u_c - d), FTS paper Fig. 3.
 
     ``disturbance`` is added at the plant input (input units), ``noise`` to the measurement.
     The plant must be strictly causal (D = 0: its output at sample k does not depend on the
@@ -323,6 +341,45 @@ def simulate_pid(plant: DiscretePlant, r: NDArray[np.float64], disturbance: NDAr
     The linear part (plant, controller blocks, delay line) runs as one state space per batch
     member; only saturation and hysteresis act sample by sample between its output and input.
     ``repetitive`` corrects the reference from the measured error (:func:`_reference`).
+
+    Parameters
+    ----------
+    plant : DiscretePlant
+        The batch of plants (see :func:`stack_plants`), SI units.
+    r : (n,) ndarray of float
+        The reference, plant output units (m).
+    disturbance : (n,) ndarray of float
+        Added to the plant input, plant input units (V).
+    feedback : (num, den) or (k, 6) ndarray
+        The discrete feedback controller C (descending powers of z, or second-order sections).
+    feedforward : (num, den) or (k, 6) ndarray, optional
+        The feedforward block F_c acting on r.
+    dob : pair of (num, den) or (k, 6) ndarray, optional
+        The DOB's Q and Q/P_m.
+    hysteresis : BoucWen, optional
+        Bouc-Wen hysteresis h subtracted from the command at the plant input.
+    saturation : float, optional
+        The command is clipped to [-saturation, saturation] (plant input units).
+    noise : (b, n) ndarray of float, optional
+        Measurement noise per batch member (plant output units).
+    computation_delay_samples : int
+        Whole samples between measuring y and applying the command.
+    divergence_limit : float, optional
+        A member whose |y| exceeds it is stopped (``diverged_at``); none when omitted.
+    sample_rate_hz : float
+        The loop's sample rate, Hz (for the time axis).
+    repetitive : Corrector, optional
+        A plug-in repetitive controller correcting the reference.
+
+    Returns
+    -------
+    SimResult
+        Time (s), reference, outputs y (b, n) and commands u (b, n); NaN after a divergence.
+
+    Raises
+    ------
+    InputError
+        The plant has a direct feed-through, or the computation delay is negative.
     """
     if np.any(plant.D != 0.0):
         raise InputError("expected a plant without direct feed-through (D = 0)",
@@ -397,7 +454,7 @@ def simulate_iff(position: DiscretePlant, force: DiscretePlant, r: NDArray[np.fl
                  noise: NDArray[np.float64] | None = None, oversample: int = 1,
                  computation_delay_samples: int = 0, divergence_limit: float | None = None,
                  sample_rate_hz: float) -> SimResult:
-    """Structured PI u = C_t (r - d) around the IFF loop v = C_hat (u - F_s) (Eq. 18).
+    """Structured PI u = C_t (r - d) around the IFF loop v = C_hat (u - F_s) (IFF paper Eq. 18).
 
     The damping loop runs ``oversample`` times faster than the tracking controller (which is
     held between its samples): the paper's damping loop is analog, and with beta < 0 its
@@ -408,6 +465,40 @@ def simulate_iff(position: DiscretePlant, force: DiscretePlant, r: NDArray[np.fl
     The sensor force has a feed-through (F_s = ... + D delta), so v solves an algebraic loop
     each step; with hysteresis the Bouc-Wen increment is linear in dv for a given sign of dv,
     so the sign-consistent solution is exact.
+
+    Parameters
+    ----------
+    position : DiscretePlant
+        G_d, actuator elongation -> position, at the damping loop's rate.
+    force : DiscretePlant
+        G_f, actuator elongation -> sensor force (with its feed-through D), same rate.
+    r : (n,) ndarray of float
+        The reference at the tracking rate, m.
+    disturbance : (n,) ndarray of float
+        Added to the actuator elongation.
+    tracking : (num, den)
+        The discrete tracking controller C_t at ``sample_rate_hz``.
+    iff : (num, den)
+        The discrete damping controller C_hat at ``oversample * sample_rate_hz``.
+    hysteresis : BoucWen, optional
+        Bouc-Wen hysteresis of the actuator.
+    saturation : float, optional
+        The actuator command v is clipped to [-saturation, saturation].
+    noise : (b, n) ndarray of float, optional
+        Position measurement noise per batch member, m.
+    oversample : int
+        Damping-loop steps per tracking sample.
+    computation_delay_samples : int
+        Tracking samples before a command reaches the damping loop.
+    divergence_limit : float, optional
+        A member whose |y| exceeds it is stopped; none when omitted.
+    sample_rate_hz : float
+        The tracking loop's sample rate, Hz.
+
+    Returns
+    -------
+    SimResult
+        Time (s), reference, positions y (b, n) and actuator commands (b, n).
     """
     batch = position.A.shape[0]
     n = r.size

@@ -116,12 +116,37 @@ class Surface:
 
 def tool_path(surface: Surface, t: Array, frequency_hz: float, feed_m: float
               ) -> tuple[Array, Array, Array]:
-    """(r, rho, theta): the FTS command at the times ``t`` (module docstring), the radius and
-    the angle of the tool there.
+    """(r, rho, theta): the FTS command at the times ``t`` (module docstring), the radius and the
+    angle of the tool there.
 
     The rotational mean is computed on 720 angles at 4 radii per revolution and interpolated
     linearly in radius between them (for a sphere of radius R the interpolation error is at
     most feed^2 / (128 R)).
+
+    Parameters
+    ----------
+    surface : Surface
+        The surface to cut; the tool starts at its aperture radius.
+    t : ndarray of float
+        Times, s.
+    frequency_hz : float
+        Spindle revolutions per second, Hz.
+    feed_m : float
+        Radial feed per revolution, m (>= 0).
+
+    Returns
+    -------
+    r : ndarray of float
+        The FTS command (surface height minus its rotational mean), m.
+    rho : ndarray of float
+        The tool's radius, m.
+    theta : ndarray of float
+        The spindle angle, rad.
+
+    Raises
+    ------
+    InputError
+        A negative or non-finite feed, or a cut that reaches the centre within ``t``.
     """
     if not (math.isfinite(feed_m) and feed_m >= 0):
         raise InputError(f"expected a non-negative feed per revolution, found {feed_m} m",

@@ -305,10 +305,15 @@ def tune_pid(plant: Plant | Sequence[Plant], options: PidOptions | None = None,
         and feedforward are designed on the first.
     options : PidOptions, optional
         Every option (see :class:`PidOptions`); keyword arguments override its fields.
+    **kwargs
+        Fields of :class:`PidOptions` by name (e.g. ``crossover_hz=500``,
+        ``phase_margin_deg=50``); an unknown name is an ``InputError``.
 
     Returns
     -------
     PidDesign
+        ``artefact`` is the ``fts.controller`` record; the margins re-checked on a fine grid,
+        the stages of the design and the loop on the design grid come with it.
 
     Raises
     ------

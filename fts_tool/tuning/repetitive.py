@@ -487,6 +487,9 @@ def design_repetitive(controller: Controller, plant: Plant | Sequence[Plant],
         checked on every plant's model and FRF.
     options : RepetitiveOptions, optional
         Keyword arguments override its fields (``repetitive_hz`` is required).
+    **kwargs
+        Fields of :class:`RepetitiveOptions` by name (e.g. ``repetitive_hz``, the period's
+        fundamental in Hz); an unknown name is an ``InputError``.
 
     Returns
     -------

@@ -190,7 +190,26 @@ def only_table(data: dict[str, Any], name: str, where: str) -> dict[str, Any]:
 
 
 def load_requirements(path: str | os.PathLike[str]) -> Requirements:
-    """Read the ``[requirements]`` table of a TOML file."""
+    """Read the ``[requirements]`` table of a TOML file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML file whose only table is ``[requirements]`` (keys as the fields of
+        :class:`Requirements`, SI units: Hz, m, s, deg where a key says so), with optional
+        ``[requirements.scenarios.<name>]`` tables.
+
+    Returns
+    -------
+    Requirements
+        The limits given (``source`` = the path); keys left out are not checked.
+
+    Raises
+    ------
+    InputError
+        The file is missing or not TOML, a key is unknown (the valid keys are listed) or a value
+        is of the wrong type or range.
+    """
     where = str(path)
     table = only_table(read_toml(path), "requirements", where)
     values: dict[str, Any] = {}
