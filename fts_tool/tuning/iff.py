@@ -413,6 +413,17 @@ def tune_iff(
     Returns
     -------
     IffResult
+        ``artefact`` is the ``fts.controller`` record (damping loop, tracking PI and their
+        discrete blocks).
+
+    Raises
+    ------
+    InputError
+        A bad option, a plant without collocated force channel (or one without
+        feed-through or zero-pole interlacing), or a beta outside its range.
+    InfeasibleError
+        The damping is not reachable, the damping loop is unstable, or no tracking gain
+        meets the margins.
     """
     _validate(damping, phase_margin_deg, gain_margin_db, sample_rate_hz, discretization)
     if integral_gain is not None and not (math.isfinite(integral_gain) and integral_gain > 0):

@@ -125,6 +125,13 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
     -------
     VerifyResult
         ``artefact`` is the ``fts.report/4`` (without provenance).
+
+    Raises
+    ------
+    InputError
+        No plant, a source list of another length, invalid options, units of the plant
+        and the controller that do not match, or the periodic scenario with an IFF
+        controller.
     """
     plants = [plant] if isinstance(plant, Plant) else list(plant)
     if not plants:
