@@ -2,46 +2,117 @@
 directory and ``fts demo``'s output directory).
 
 The page carries the checks table (pass/fail coloured), the key numbers of the report's metrics,
-the figures as inline SVG, and the provenance the report artefact records. It needs nothing
-else: no external style sheet, font, image or script. Every text is escaped
-(:func:`html.escape`); the markup is also well-formed XML, so ``xml.etree`` can read it.
+the figures as inline SVG with a caption saying what each shows, and the provenance the report
+artefact records. It needs nothing else: no external style sheet, font, image or script. Every
+text is escaped (:func:`html.escape`); the markup is also well-formed XML, so ``xml.etree`` can
+read it.
+
+It reads on a phone (issue 27): a viewport meta tag, every table in its own horizontally
+scrolling box (a wide table scrolls, the page does not), figures scaled to the width of the
+screen. Absolute paths (the provenance's command and inputs, plant names that are file
+paths, paths in messages) are shown relative to the working directory, and as ``…/name``
+outside it, unless ``absolute_paths=True``: a report shared as a CI artefact does not carry the
+directory layout of the machine it ran on.
 """
 
 from __future__ import annotations
 
+import contextvars
 import html
 import io
+import os
 import re
 import shlex
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from ..artefacts import Report
 from ..artefacts.report import LoopMetrics, PeriodicMetrics, PlantVerification, TrackingMetrics
 
-__all__ = ["report_html", "inline_svg"]
+__all__ = ["report_html", "inline_svg", "shown_path"]
 
 _STYLE = """
-body { font-family: sans-serif; margin: 2em; max-width: 75em; color: #222; }
-table { border-collapse: collapse; margin: 0.5em 0 1.5em 0; }
+*, *::before, *::after { box-sizing: border-box; }
+body { font-family: sans-serif; margin: 2em auto; padding: 0 1em; max-width: 75em; color: #222;
+       overflow-wrap: break-word; }
+.scroll { max-width: 100%; overflow-x: auto; margin: 0.5em 0 1.5em 0; }
+table { border-collapse: collapse; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; vertical-align: top; }
 th { background: #eee; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 tr.pass td.state, .banner.pass { background: #d4edda; color: #155724; font-weight: bold; }
 tr.fail td.state, .banner.fail { background: #f8d7da; color: #721c24; font-weight: bold; }
 tr.fail td { background: #fdf0f1; }
 .banner { display: inline-block; padding: 0.3em 1em; border-radius: 0.3em; }
-figure { display: inline-block; margin: 0.5em; vertical-align: top; }
-figure svg { max-width: 100%; height: auto; }
+.figures { display: flex; flex-wrap: wrap; gap: 1em; }
+figure { flex: 1 1 28em; min-width: 0; max-width: 100%; margin: 0; }
+figure svg, img { display: block; max-width: 100%; height: auto; }
+figcaption { font-size: 90%; margin-top: 0.3em; }
 code { font-size: 90%; word-break: break-all; }
+@media (max-width: 40em) {
+  body { margin: 0.5em auto; padding: 0 0.5em; }
+  th, td { padding: 0.15em 0.35em; }
+}
 """
+
+# How a path in the page's text is shown (set by report_html for the page it builds: every
+# text reaches the page through _e, so this one place decides for all of them).
+_SHOW_PATHS: contextvars.ContextVar[_PathPolicy | None] = contextvars.ContextVar(
+    "_SHOW_PATHS", default=None)
+# an absolute POSIX path of at least two parts, inside free text ("/home/a/plant.json: ...");
+# not a ratio (m/s, 1/Ms: the slash follows a word character) nor a URL (://)
+_ABS_PATH = re.compile(r"(?<![\w.~/:-])/(?:[^\s/\"'<>()\[\],;:]+/)+[^\s/\"'<>()\[\],;:]*")
+
+
+def shown_path(path: str, cwd: str | os.PathLike[str] | None = None) -> str:
+    """An absolute path as the page shows it: relative to ``cwd`` (default: the working
+    directory) when it is inside it, else ``…/`` and its file name.
+
+    Parameters
+    ----------
+    path : str
+        A path as an artefact records it; a relative one is returned as it is.
+    cwd : str or os.PathLike, optional
+        The directory paths are made relative to.
+
+    Returns
+    -------
+    str
+        The path to show (``.`` for ``cwd`` itself).
+    """
+    if not os.path.isabs(path):
+        return path
+    base = Path(os.path.realpath(cwd if cwd is not None else os.getcwd()))
+    for candidate in (Path(path), Path(os.path.realpath(path))):
+        try:
+            return str(candidate.relative_to(base)) or "."
+        except ValueError:
+            continue
+    return f"…/{Path(path).name}" if Path(path).name else "…"
+
+
+class _PathPolicy:
+    """Paths shown relative to ``cwd``: one path (:meth:`path`) or those inside a text."""
+
+    def __init__(self, cwd: str | os.PathLike[str] | None):
+        self.cwd = cwd
+
+    def path(self, path: str) -> str:
+        return shown_path(path, self.cwd)
+
+    def __call__(self, text: str) -> str:
+        return _ABS_PATH.sub(lambda m: self.path(m.group(0)), text)
+
 
 _ID = re.compile(r'\bid="([^"]+)"')
 _REF = re.compile(r'(href="#|url\(#)([^")]+)')
 
 
 def _e(text: Any) -> str:
-    return html.escape(str(text), quote=True)
+    show = _SHOW_PATHS.get()
+    value = str(text)
+    return html.escape(show(value) if show is not None else value, quote=True)
 
 
 def inline_svg(fig: Any, prefix: str) -> str:
@@ -84,8 +155,8 @@ def _cell(c: Cell, numeric: bool) -> str:
 def _table(head: Sequence[str], rows: Iterable[Sequence[Cell]], *, cls: Sequence[str] = (),
            table_id: str | None = None, num_cols: Sequence[int] = ()) -> str:
     """A table of already-escaped cells; a cell may be (text, class). ``cls``: one class per
-    row, or none."""
-    out = [f'<table id="{table_id}">' if table_id else "<table>",
+    row, or none. The table scrolls in its own box (a narrow screen keeps the page's width)."""
+    out = ['<div class="scroll">', f'<table id="{table_id}">' if table_id else "<table>",
            "<tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>"]
     classes = list(cls)
     for i, row in enumerate(rows):
@@ -93,6 +164,7 @@ def _table(head: Sequence[str], rows: Iterable[Sequence[Cell]], *, cls: Sequence
         cells = "".join(_cell(c, j in num_cols) for j, c in enumerate(row))
         out.append(f"<tr{attr}>{cells}</tr>")
     out.append("</table>")
+    out.append("</div>")
     return "\n".join(out)
 
 
@@ -218,13 +290,32 @@ def _settings(report: Report) -> str:
     return "\n".join(out)
 
 
+def _shown_token(token: str, show: _PathPolicy) -> str:
+    """A command-line token with its path shown as the page shows paths (``--out=/a/b``
+    too)."""
+    opt, eq, value = token.partition("=") if token.startswith("-") else ("", "", token)
+    if not eq and opt:
+        return token
+    return opt + eq + show.path(value) if os.path.isabs(value) else token
+
+
+_SAFE_TOKEN = re.compile(r"[\w@%+=:,./…-]+")
+
+
+def _command_line(tokens: Sequence[str]) -> str:
+    """The command as a shell would take it (quoted where needed; ``…`` needs no quotes)."""
+    return " ".join(t if _SAFE_TOKEN.fullmatch(t) else shlex.quote(t) for t in tokens)
+
+
 def _provenance(report: Report) -> str:
     p = report.provenance
     if p is None:
         return "<p>The report records no provenance.</p>"
+    show = _SHOW_PATHS.get()
+    command = [_shown_token(t, show) for t in p.command] if show is not None else p.command
     out = [_table(["record", "value"], [["tool", _e(f"{p.tool} {p.tool_version}")],
                              ["created (UTC)", _e(p.created_utc)],
-                             ["command", f"<code>{_e(shlex.join(p.command))}</code>"]])]
+                             ["command", f"<code>{_e(_command_line(command))}</code>"]])]
     if p.inputs:
         out.append(_table(["input", "sha256"], [[_e(k), f"<code>{_e(v)}</code>"]
                                                 for k, v in p.inputs.items()]))
@@ -234,9 +325,18 @@ def _provenance(report: Report) -> str:
     return "\n".join(out)
 
 
+def _default_caption(name: str) -> str:
+    from .verify import figure_caption
+
+    return figure_caption(name.rsplit("/", 1)[-1])
+
+
 def report_html(report: Report, figures: Mapping[str, Any], *,
                 title: str = "fts verify report",
-                summary: Sequence[tuple[str, str]] = ()) -> str:
+                summary: Sequence[tuple[str, str]] = (),
+                captions: Mapping[str, str] | None = None,
+                absolute_paths: bool = False,
+                cwd: str | os.PathLike[str] | None = None) -> str:
     """The page of a verification.
 
     Parameters
@@ -249,12 +349,30 @@ def report_html(report: Report, figures: Mapping[str, Any], *,
         Heading and ``<title>``.
     summary : sequence of (str, str)
         Extra (quantity, value) rows shown first (``fts demo``: the chain's figures).
+    captions : mapping of str to str, optional
+        Name -> caption saying what the figure shows; a figure of
+        :func:`fts_tool.plots.verify.verify_figures` not named here gets
+        :func:`~fts_tool.plots.verify.figure_caption`'s.
+    absolute_paths : bool
+        Show paths as the artefact records them; by default an absolute path is shown
+        relative to ``cwd`` (``…/name`` outside it).
+    cwd : str or os.PathLike, optional
+        The directory paths are shown relative to (default: the working directory).
 
     Returns
     -------
     str
         The HTML document (UTF-8 text, well-formed XML).
     """
+    token = _SHOW_PATHS.set(None if absolute_paths else _PathPolicy(cwd))
+    try:
+        return _page(report, figures, title, summary, captions or {})
+    finally:
+        _SHOW_PATHS.reset(token)
+
+
+def _page(report: Report, figures: Mapping[str, Any], title: str,
+          summary: Sequence[tuple[str, str]], captions: Mapping[str, str]) -> str:
     state = "PASSED" if report.passed else "FAILED"
     body = [f"<h1>{_e(title)}</h1>",
             f'<p class="banner {"pass" if report.passed else "fail"}">{state}: '
@@ -268,12 +386,17 @@ def report_html(report: Report, figures: Mapping[str, Any], *,
         body += ["<h2>Warnings</h2>", "<ul>"] + [f"<li>{_e(w)}</li>" for w in report.warnings] \
             + ["</ul>"]
     if figures:
-        body.append("<h2>Figures</h2>")
+        body += ["<h2>Figures</h2>", '<div class="figures">']
         for i, (name, fig) in enumerate(figures.items()):
-            body.append(f"<figure>{inline_svg(fig, f'fig{i + 1}')}"
-                        f"<figcaption>{_e(name)}</figcaption></figure>")
+            caption = captions.get(name) or _default_caption(name)
+            body.append(f'<figure id="figure-{_e(name.replace("/", "-"))}">'
+                        f"{inline_svg(fig, f'fig{i + 1}')}"
+                        f"<figcaption>Figure {i + 1}. {_e(caption)}</figcaption></figure>")
+        body.append("</div>")
     body += ["<h2>Provenance</h2>", _provenance(report)]
     return "\n".join(['<!DOCTYPE html>', '<html lang="en">', "<head>",
-                      '<meta charset="utf-8"/>', f"<title>{_e(title)}</title>",
+                      '<meta charset="utf-8"/>',
+                      '<meta name="viewport" content="width=device-width, initial-scale=1"/>',
+                      f"<title>{_e(title)}</title>",
                       f"<style>{_STYLE}</style>", "</head>", "<body>", *body, "</body>",
                       "</html>", ""])

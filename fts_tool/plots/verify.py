@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -10,8 +11,9 @@ from ..artefacts import Report
 from ..verify.common import PlantResult, VerifyResult
 from . import new_figure
 from .bode import loop_bode
+from .html import shown_path
 
-__all__ = ["verify_figures", "report_markdown"]
+__all__ = ["verify_figures", "report_markdown", "figure_caption"]
 
 
 def _nyquist(result: PlantResult) -> Any:
@@ -106,9 +108,9 @@ def _convergence(traces: dict[str, Any]) -> Any:
     return fig
 
 
-def _plant_figures(result: PlantResult, prefix: str) -> dict[str, Any]:
+def _plant_figures(result: PlantResult, prefix: str, label: str) -> dict[str, Any]:
     figs = {f"{prefix}loop_bode": loop_bode(result.omega, result.loop, result.margins,
-                                            title=f"{result.name}: loop L = C P (as it runs)"),
+                                            title=f"{label}: loop L = C P (as it runs)"),
             f"{prefix}nyquist": _nyquist(result), f"{prefix}closed_loop": _closed_loop(result)}
     for name, by_scenario in result.traces.items():
         for sc, res in by_scenario.items():
@@ -123,14 +125,86 @@ def _plant_figures(result: PlantResult, prefix: str) -> dict[str, Any]:
     return figs
 
 
-def verify_figures(result: VerifyResult) -> dict[str, Any]:
+_SCENARIO_WORDS = {"sine": "sine", "triangle": "triangle", "step": "step",
+                   "cutting": "cutting (micro-grid surface with cutting disturbance)"}
+
+
+def _configuration(text: str) -> str:
+    """``pid_ff_dob`` (a figure name's form of ``pid+ff+dob``) as ``PID + FF + DOB``."""
+    return " + ".join(p.upper() for p in text.split("_") if p)
+
+
+def figure_caption(name: str) -> str:
+    """What a figure of :func:`verify_figures` shows, from its name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :func:`verify_figures` (``loop_bode``, ``plant2_nyquist``,
+        ``tracking_pid_ff_sine``, ``form_error_pid_ff``, ...).
+
+    Returns
+    -------
+    str
+        One sentence for a caption; the name itself for one this module does not make.
+    """
+    plant, rest = "", name
+    head, sep, tail = name.partition("_")
+    if sep and head.startswith("plant") and head[5:].isdigit():
+        plant, rest = f"Plant {head[5:]}: ", tail
+    fixed = {
+        "loop_bode": "Bode plot of the loop L = C P as it runs (magnitude and phase), with "
+                     "the gain and phase crossovers marked.",
+        "nyquist": "Nyquist plot of the loop that runs, with the unit circle, the circle "
+                   "|1 + L| = 1/Ms around -1 and (dashed, when there is one) the continuous "
+                   "design's loop.",
+        "closed_loop": "Closed-loop magnitude |T| from reference to output of each "
+                       "configuration, relative to its low-frequency value; the dotted line "
+                       "is the -3 dB bandwidth level.",
+        "periodic_convergence": "Periodic scenario: largest tracking error of each revolution, "
+                                "per configuration (convergence of the repetitive controller).",
+    }
+    if rest in fixed:
+        return plant + fixed[rest]
+    if rest.startswith("tracking_") and rest.count("_") >= 2:
+        config, _, scenario = rest.removeprefix("tracking_").rpartition("_")
+        return (f"{plant}Simulated tracking of the {_SCENARIO_WORDS.get(scenario, scenario)} "
+                f"scenario with {_configuration(config)}: reference and output (top), "
+                "tracking error (bottom), in µm over ms.")
+    if rest.startswith("form_error_"):
+        config = _configuration(rest.removeprefix("form_error_"))
+        return (f"{plant}Form error y - r of the machined surface with {config}, by angle and "
+                "radius (or revolution), in nm.")
+    return name
+
+
+def verify_figures(result: VerifyResult, *, absolute_paths: bool = False,
+                   cwd: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     """Name -> Figure: Bode of L, Nyquist with the 1/Ms circle, closed loops, tracking, the
     periodic scenario's convergence and form-error maps (per plant, prefixed ``plant<i>_``
-    when there are several)."""
+    when there are several).
+
+    Parameters
+    ----------
+    result : VerifyResult
+        A verification (:func:`fts_tool.check`).
+    absolute_paths : bool
+        Title a plant named by an absolute file path with that path; by default it is
+        shown relative to ``cwd`` (``…/name`` outside it), as :func:`fts_tool.plots.html.
+        report_html` shows paths.
+    cwd : str or os.PathLike, optional
+        The directory paths are shown relative to (default: the working directory).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        The figures in the order a report shows them.
+    """
     figs: dict[str, Any] = {}
     many = len(result.plants) > 1
     for i, pr in enumerate(result.plants):
-        figs.update(_plant_figures(pr, f"plant{i + 1}_" if many else ""))
+        label = pr.name if absolute_paths else shown_path(pr.name, cwd)
+        figs.update(_plant_figures(pr, f"plant{i + 1}_" if many else "", label))
     return figs
 
 

@@ -155,6 +155,20 @@ def _summary(c: dict[str, Any], seconds: float, timings: dict[str, float]) -> De
         warnings=list(c["plant"].fit.warnings if c["plant"].fit else []) + list(report.warnings))
 
 
+# what the chain's own figures show (the verification's are captioned by
+# fts_tool.plots.verify.figure_caption)
+DEMO_CAPTIONS = {
+    "convergence": "Flexure optimisation: the best objective O (Eq. 3, normalised) of each "
+                   "differential-evolution generation.",
+    "mode": "The optimised flexure: undeformed outline, static deflection under the piezo "
+            "actuator, and the first mode shape (scaled).",
+    "bode": "Identification: magnitude and phase of the measured FRF and of the fitted model "
+            "(Eq. 8), with the coherence.",
+    "nyquist": "Tuning: Nyquist curve of the designed loop L = C P with the unit circle and "
+               "the LP design's lines l1 (gain and phase margin) and l2 (crossover), Eq. 11.",
+}
+
+
 def _files(c: dict[str, Any], s: DemoSummary) -> dict[str, str | bytes]:
     """Every file of the demo directory, by name."""
     from ..artefacts import dumps_artefact
@@ -190,7 +204,7 @@ def _files(c: dict[str, Any], s: DemoSummary) -> dict[str, str | bytes]:
     figs = {**demo_figs, **{f"verify/{k}": f for k, f in vfigs.items()}}
     files["report.html"] = report_html(c["report"], figs,
                                        title="fts demo: the FTS paper's system, end to end",
-                                       summary=_rows(s))
+                                       summary=_rows(s), captions=DEMO_CAPTIONS)
     return files
 
 

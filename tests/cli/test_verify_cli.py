@@ -4,6 +4,8 @@ loop that runs (issues #5, #15)."""
 from __future__ import annotations
 
 import json
+import os
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -11,7 +13,7 @@ import numpy as np
 import pytest
 
 from ..conftest import FTS_PLANT, one_line_error, run_fts, write_json
-from ..plots.htmlcheck import check_report_html
+from ..plots.htmlcheck import absolute_paths_shown, check_phone_layout, check_report_html
 
 # the plant of issue 15 (2.4 kHz, 30 us delay), as identified through a 40 kHz hold
 ISSUE_PLANT = {"schema": "fts.plant/1", "model": {"structure": "fts3", "params": {
@@ -50,6 +52,25 @@ def test_verify_passes_with_junit_and_plots(designed):
     pngs = list((d / "plots").glob("*.png"))
     check_report_html((d / "plots" / "report.html").read_text(encoding="utf-8"), rep,
                       figures=len(pngs))
+
+
+def test_report_html_shows_no_path_of_the_machine(designed):
+    """Issue 27: the page of a run given absolute paths shows them relative to the working
+    directory (the provenance's inputs, the plant's name), and reads at a phone's width."""
+    plant, ctrl, d = designed
+    r = run_fts("verify", str(plant), str(ctrl), "-o", str(d / "rel.json"), "-q",
+                "--plots", str(d / "rel_plots"), "--phase-margin-min-deg", "45", cwd=d)
+    assert r.code == 0, r.stderr
+    page = (d / "rel_plots" / "report.html").read_text(encoding="utf-8")
+    rep = json.loads((d / "rel.json").read_text())
+    assert str(plant) in rep["provenance"]["inputs"]  # the artefact keeps what it records
+    assert str(d) not in page and os.path.realpath(d) not in page
+    assert absolute_paths_shown(page) == []
+    assert "<td>plant.json</td>" in page and "<td>controller.json</td>" in page
+    check_phone_layout(page)
+    caps = re.findall(r"<figcaption>(.*?)</figcaption>", page)
+    assert len(caps) == len(list((d / "rel_plots").glob("*.png")))
+    assert any("Nyquist plot of the loop that runs" in c for c in caps)
 
 
 def test_verify_failing_spec_exit_1_and_junit_failure(designed):

@@ -7,6 +7,8 @@ import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
 from typing import Any
 
+from fts_tool.plots.html import shown_path
+
 VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "meta", "source",
         "track", "wbr"}
 
@@ -65,9 +67,71 @@ def check_report_html(text: str, report: dict[str, Any], *, figures: int) -> Non
     for row, c in zip(got, report["checks"], strict=True):
         assert row["check"] == c["name"]
         assert row["result"] == ("PASS" if c["passed"] else "FAIL")
-        assert row["plant"] == (c["plant"] or "") and row["kind"] == c["kind"]
+        # a plant named by its file is shown as the page shows paths (issue 27)
+        assert row["plant"] == shown_path(c["plant"] or "") and row["kind"] == c["kind"]
         assert row["unit"] == c["unit"]
         for key in ("value", "limit"):
             assert _same(row[key], c[key]), (key, row[key], c[key])
     for r, c in zip(table.findall("tr")[1:], report["checks"], strict=True):
         assert r.get("class") == ("pass" if c["passed"] else "fail")
+
+
+def css_rules(text: str) -> dict[str, dict[str, str]]:
+    """selector -> {property: value} of the page's ``<style>`` (the top level and inside
+    ``@media`` blocks merged; enough for the few rules the report has)."""
+    style = re.search(r"<style>(.*?)</style>", text, re.S)
+    assert style, "no <style>"
+    css = re.sub(r"@media[^{]*\{", "", style.group(1))
+    out: dict[str, dict[str, str]] = {}
+    for selectors, body in re.findall(r"([^{}]+)\{([^{}]*)\}", css):
+        decls = dict((k.strip(), v.strip()) for k, _, v in
+                     (d.partition(":") for d in body.split(";") if ":" in d))
+        for sel in selectors.split(","):
+            out.setdefault(" ".join(sel.split()), {}).update(decls)
+    return out
+
+
+def check_phone_layout(text: str) -> None:
+    """What keeps the page readable at 375 px without a browser to measure it: a viewport
+    meta tag, every table in a box that scrolls horizontally, every figure (inline SVG or
+    image) scaled to the width, no fixed width wider than a phone, captions in words."""
+    root = ET.fromstring(text)
+    metas = [m.get("content", "") for m in root.iter("meta") if m.get("name") == "viewport"]
+    assert metas and "width=device-width" in metas[0], metas
+    rules = css_rules(text)
+    assert rules.get(".scroll", {}).get("overflow-x") == "auto", rules.get(".scroll")
+    parent = {c: p for p in root.iter() for c in p}
+    tables = list(root.iter("table"))
+    assert tables
+    for t in tables:
+        box = parent[t]
+        assert box.tag == "div" and "scroll" in box.get("class", "").split(), box.tag
+    svg_tag = "{http://www.w3.org/2000/svg}svg"
+    figures = list(root.iter("figure"))
+    for fig in figures:
+        (media,) = [c for c in fig if c.tag in (svg_tag, "svg", "img")]
+        assert media.get("viewBox") or media.tag == "img"  # scales with its width
+    for sel in ("figure svg", "img"):
+        assert rules.get(sel, {}).get("max-width") == "100%", (sel, rules.get(sel))
+        assert rules[sel].get("height") == "auto"
+    assert rules.get("figure", {}).get("max-width") == "100%"
+    assert rules["figure"].get("min-width") == "0"  # a flex item may shrink below its SVG
+    # no fixed width wider than the phone
+    for sel, decls in rules.items():
+        for prop in ("width", "min-width"):
+            m = re.fullmatch(r"([\d.]+)(px|pt|em|rem)", decls.get(prop, ""))
+            if m:
+                px = float(m.group(1)) * {"px": 1, "pt": 4 / 3, "em": 16, "rem": 16}[m.group(2)]
+                assert px <= 375, (sel, prop, decls[prop])
+    for cap in root.iter("figcaption"):
+        words = "".join(cap.itertext()).split()
+        assert len(words) >= 6, words  # a sentence, not a file name
+
+
+_ABSOLUTE = re.compile(r"(?<![\w.~:/-])/[\w.+-]+/")
+
+
+def absolute_paths_shown(text: str) -> list[str]:
+    """Absolute POSIX paths in the page's text (the SVG figures' markup left out)."""
+    body = re.sub(r"<svg\b.*?</svg>", "", text, flags=re.S)
+    return _ABSOLUTE.findall(body)
