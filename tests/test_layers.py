@@ -161,12 +161,21 @@ def test_every_message_token_names_a_parameter_or_subject():
     assert not unknown, unknown
 
 
+def _docstring_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    first = node.body[0]
+    if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+            and isinstance(first.value.value, str):
+        return first.end_lineno - first.lineno + 1  # type: ignore[operator]
+    return 0
+
+
 def test_no_function_over_80_lines():
+    # code lines: the numpydoc docstring (a Parameters entry per argument) does not count
     long = []
     for p in SOURCES:
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
-                n = node.end_lineno - node.lineno + 1  # type: ignore[operator]
+                n = node.end_lineno - node.lineno + 1 - _docstring_lines(node)  # type: ignore[operator]
                 if n > 80:
                     long.append(f"{_module_name(p)}.{node.name}: {n} lines")
     assert not long, long

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,13 @@ from .common import (
 )
 
 
+def _workers(text: str) -> int | str:
+    """``--workers``: a number of processes, or a Dask scheduler address (checked by the
+    library, which names the option)."""
+    t = text.strip()
+    return int(t) if re.fullmatch(r"[+-]?[0-9]+", t) else t
+
+
 @app.command("optimize")
 @boundary
 def optimize_cmd(
@@ -36,7 +44,8 @@ def optimize_cmd(
     seed: int = typer.Option(0, "--seed"),
     maxiter: int = typer.Option(300, "--maxiter", help="DE generations (1-10000)."),
     popsize: int = typer.Option(15, "--popsize", help="DE population factor (4-200)."),
-    workers: int = typer.Option(1, "--workers", help="Processes evaluating each generation."),
+    workers: str = typer.Option("1", "--workers", help="Processes evaluating each generation "
+                                "(1-64), or a Dask scheduler tcp://host:port (extra 'dask')."),
     tolerance: str = typer.Option(None, "--tolerance", help="Machining tolerance Monte-Carlo "
                                   "of the result, e.g. 0.01mm."),
     pareto: int = typer.Option(0, "--pareto", help="Also return N non-dominated designs "
@@ -79,7 +88,7 @@ def optimize_cmd(
                                                         where="${tolerance}")
     with progress_bar(quiet, json_out) as progress:
         run = optimize(cfg, evaluate_only=evaluate_only, seed=seed, maxiter=maxiter,
-                       popsize=popsize, workers=workers, tolerance_m=tol, pareto=pareto,
+                       popsize=popsize, workers=_workers(workers), tolerance_m=tol, pareto=pareto,
                        check_fe=check_fe or fe_dir is not None, fe_plane=fe_plane,
                        progress=progress)
     art = with_provenance(run.artefact, make_provenance(sys.argv,

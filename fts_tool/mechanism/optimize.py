@@ -275,6 +275,20 @@ def _worker_cost(X: NDArray) -> NDArray:
     return _batch_cost(_WORKER["mech"], _WORKER["cfg"], X)
 
 
+# a Dask worker's configuration and its mechanism, built once per configuration shipped (one
+# tuple: the worker's threads may read it while another replaces it)
+_REMOTE: dict[str, tuple[OptimizeConfig, Mechanism]] = {}
+
+
+def _remote_cost(X: NDArray, payload: OptimizeConfig) -> NDArray:
+    """A batch's costs on a Dask worker (:class:`fts_tool._dask.DaskPool`)."""
+    pair = _REMOTE.get("pair")
+    if pair is None or pair[0] is not payload:
+        pair = (payload, payload.mechanism())
+        _REMOTE["pair"] = pair
+    return _batch_cost(pair[1], pair[0], X)
+
+
 def _bounds(cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
     lo = np.array([cfg.bounds[k][0] for k in DESIGN_VARS])
     hi = np.array([cfg.bounds[k][1] for k in DESIGN_VARS])
@@ -288,13 +302,15 @@ def _bounds(cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
 
 
 def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
-                    popsize: int = 15, workers: int = 1, tol: float = 1e-3,
+                    popsize: int = 15, workers: int | str = 1, tol: float = 1e-3,
                     progress: Callable[[int, float], None] | None = None) -> OptimizeResult:
     """Minimise Eq. 3 over the six Table I variables by differential evolution.
 
     The population is evaluated as one batch per generation (``vectorized=True``); with
-    ``workers > 1`` the batch is split over that many processes. A design's cost does not
-    depend on the batch it is evaluated in, so the optimum is the same for any ``workers``.
+    ``workers > 1`` the batch is split over that many processes, with a Dask scheduler
+    address (``tcp://host:port``) over the threads of that cluster's workers. A design's cost
+    does not depend on the batch it is evaluated in, so the optimum is the same for any
+    ``workers``.
     """
     from concurrent.futures import ProcessPoolExecutor
 
@@ -304,17 +320,25 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     lo, hi = _bounds(cfg)
     history: list[float] = []
     count = [0]
-    pool = ProcessPoolExecutor(workers, initializer=_worker_init,
-                               initargs=(cfg, os.getpid())) if workers > 1 else None
+    remote = None
+    if isinstance(workers, str):
+        from .._dask import DaskPool
+
+        remote = DaskPool(workers, cfg)
+    pool = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(cfg, os.getpid())
+                               ) if isinstance(workers, int) and workers > 1 else None
 
     def batch_cost(X: NDArray) -> NDArray:
         X = np.atleast_2d(X)
         if X.shape[0] != len(DESIGN_VARS):
             X = X.T
         count[0] += X.shape[1]
+        if remote is not None:
+            parts = [c for c in np.array_split(X, remote.slots, axis=1) if c.size]
+            return np.concatenate(remote.map(_remote_cost, parts))
         if pool is None:
             return _batch_cost(mech, cfg, X)
-        chunks = np.array_split(X, workers, axis=1)
+        chunks = np.array_split(X, int(workers), axis=1)
         return np.concatenate(list(pool.map(_worker_cost, [c for c in chunks if c.size])))
 
     def callback(intermediate_result: Any) -> None:
@@ -332,6 +356,8 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
+        if remote is not None:
+            remote.close()
     design = {k: float(v) for k, v in zip(DESIGN_VARS, res.x, strict=True)}
     perf = evaluate(mech, design, cfg.actuator, cfg.fatigue)
     o, terms = objective(perf, cfg)

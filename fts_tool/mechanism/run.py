@@ -68,7 +68,15 @@ class OptimizeRun:
     fe: FeResult | None = None
 
 
-def _validate(seed: int, maxiter: int, popsize: int, workers: int,
+def _workers_ok(workers: int | str) -> bool:
+    from .._dask import is_scheduler_address
+
+    if isinstance(workers, str):
+        return is_scheduler_address(workers)
+    return not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
+
+
+def _validate(seed: int, maxiter: int, popsize: int, workers: int | str,
               tolerance_m: float | None, pareto: int, fe_plane: str) -> None:
     checks = [
         (0 <= seed < 2**32, "seed", f"expected a seed in [0, 2^32), found {seed}"),
@@ -76,7 +84,9 @@ def _validate(seed: int, maxiter: int, popsize: int, workers: int,
          f"expected 1 to {MAX_GENERATIONS} generations, found {maxiter}"),
         (4 <= popsize <= MAX_POPSIZE, "popsize",
          f"expected a population factor of 4 to {MAX_POPSIZE}, found {popsize}"),
-        (1 <= workers <= MAX_WORKERS, "workers",
+        (_workers_ok(workers), "workers",
+         f"expected 1 to {MAX_WORKERS} worker processes or a Dask scheduler address "
+         f"tcp://host:port, found {workers!r}" if isinstance(workers, str) else
          f"expected 1 to {MAX_WORKERS} worker processes, found {workers}"),
         (tolerance_m is None or 0 < tolerance_m < 1e-3, "tolerance",
          f"expected a machining tolerance in (0, 1 mm), found {tolerance_m} m"),
@@ -100,7 +110,7 @@ def _de_progress(progress: Progress | None, maxiter: int
 
 
 def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, seed: int = 0,
-             maxiter: int = 300, popsize: int = 15, workers: int = 1,
+             maxiter: int = 300, popsize: int = 15, workers: int | str = 1,
              tolerance_m: float | None = None, pareto: int = 0, check_fe: bool = False,
              fe_plane: str = "stress",
              progress: Progress | None = None) -> OptimizeRun:
@@ -112,8 +122,12 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
         Template, design, bounds, targets, weights (default: the FTS paper's).
     evaluate_only : bool
         Evaluate ``cfg.design`` instead of optimising.
-    seed, maxiter, popsize, workers : int
-        Differential evolution: seed, generations, population factor, processes.
+    seed, maxiter, popsize : int
+        Differential evolution: seed, generations, population factor.
+    workers : int or str
+        Processes evaluating each generation (1 to 64), or the address of a Dask scheduler
+        (``tcp://host:port``, needs the optional extra ``dask`` and fts on its workers)
+        whose workers evaluate it. The optimum does not depend on it.
     tolerance_m : float, optional
         Machining tolerance (m) of a Monte-Carlo of the result.
     pareto : int
@@ -138,7 +152,8 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
     InputError
         An option is out of range (e.g. ``workers < 1``, an unknown ``fe_plane``), or the
         design has no usable first mode or stroke, or ``check_fe`` is asked without the
-        optional ``fe`` extra installed.
+        optional ``fe`` extra installed, or a Dask scheduler given as ``workers`` cannot be
+        used (``dask`` not installed, the scheduler unreachable).
     """
     _validate(seed, maxiter, popsize, workers, tolerance_m, pareto, fe_plane)
     cfg = cfg or OptimizeConfig()

@@ -291,8 +291,8 @@ def _settings(report: Report) -> str:
 
 
 def _shown_token(token: str, show: _PathPolicy) -> str:
-    """A command-line token with its path shown as the page shows paths (``--out=/a/b``
-    too)."""
+    """A command-line token with its path shown as the page shows paths (an option's
+    ``name=/a/b`` form too)."""
     opt, eq, value = token.partition("=") if token.startswith("-") else ("", "", token)
     if not eq and opt:
         return token
