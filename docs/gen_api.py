@@ -149,11 +149,11 @@ def _param_list(items: list[Any], named: bool = True) -> list[str]:
     return out
 
 
-def _sections(doc: NumpyDocString) -> list[str]:
+def _sections(doc: NumpyDocString, skip: tuple[str, ...] = ()) -> list[str]:
     out: list[str] = []
     for section, named in (("Parameters", True), ("Attributes", True), ("Returns", True),
                            ("Yields", True), ("Raises", False), ("Warns", False)):
-        items = doc[section]
+        items = doc[section] if section not in skip else []
         if items:
             out += [f"**{section}**", "", *_param_list(items, named), ""]
     for section in ("Notes", "References", "Examples"):
@@ -251,7 +251,9 @@ def _render(name: str, obj: Any, paths: list[str]) -> list[str]:
         is_model = hasattr(obj, "model_fields")
         rows = (_model_fields(obj) if is_model else
                 _dataclass_fields(obj, doc) if dataclasses.is_dataclass(obj) else [])
-        sections = _sections(doc)
+        # a dataclass's Attributes/Parameters are the descriptions of its fields table
+        sections = _sections(doc, ("Attributes", "Parameters") if rows and not is_model
+                             else ())
         if rows:
             out += ["**Fields**", "", *rows, ""]
         out += sections

@@ -114,8 +114,18 @@ class IdentifyOptions:
 
 @dataclass(frozen=True)
 class IdentifyResult:
-    """The plant artefact, the FRF estimate it was fitted to and the fit itself (both None
-    for a multi-channel plant, whose channels carry their own)."""
+    """The plant artefact, the FRF estimate it was fitted to and the fit itself (both None for a
+    multi-channel plant, whose channels carry their own).
+
+    Attributes
+    ----------
+    artefact : Plant
+        The ``fts.plant`` record (without provenance).
+    estimate : FrfEstimate or None
+        The FRF the model was fitted to (Hz, SI units).
+    fit : Fts3Fit or RationalFit or None
+        The fitted model with its diagnostics.
+    """
 
     artefact: Plant
     estimate: FrfEstimate | None

@@ -81,7 +81,23 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class TimeSeries:
-    """Sampled input/output record in SI units (``input_unit``/``output_unit`` name them)."""
+    """Sampled input/output record in SI units (``input_unit``/``output_unit`` name them).
+
+    Attributes
+    ----------
+    fs : float
+        Sample rate, Hz.
+    u : (n,) ndarray of float
+        The input (the plant's command), in ``input_unit``.
+    y : (n,) ndarray of float
+        The measured output, in ``output_unit``.
+    force : (n,) ndarray of float or None
+        A collocated force signal (IFF), N.
+    input_unit, output_unit : str
+        The SI units of ``u`` and ``y`` (e.g. ``"V"``, ``"m"``).
+    notes : tuple of str
+        What the reader assumed (units taken by default, columns chosen).
+    """
 
     fs: float
     u: NDArray[np.float64]
@@ -95,7 +111,23 @@ class TimeSeries:
 @dataclass(frozen=True)
 class FrfTable:
     """A measured FRF (output per input, SI units) on increasing frequencies (Hz), with the
-    optional coherence and standard deviation (``sigma``, same units as H) per line."""
+    optional coherence and standard deviation (``sigma``, same units as H) per line.
+
+    Attributes
+    ----------
+    freq_hz : (n,) ndarray of float
+        Increasing, positive frequencies, Hz.
+    h : (n,) ndarray of complex
+        The response, ``output_unit`` per ``input_unit``.
+    coherence : (n,) ndarray of float or None
+        Coherence per line, in [0, 1].
+    input_unit, output_unit : str
+        The SI units of the input and the output (H is output per input).
+    sigma : (n,) ndarray of float or None
+        Standard deviation of H per line, in H's units.
+    notes : tuple of str
+        What the reader assumed (units, columns, instrument preamble).
+    """
 
     freq_hz: NDArray[np.float64]
     h: NDArray[np.complex128]

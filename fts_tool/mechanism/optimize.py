@@ -44,7 +44,37 @@ def template_path(name: str) -> Path:
 
 @dataclass(frozen=True)
 class OptimizeConfig:
-    """Defaults = the FTS paper: Table I design, Eq. 3 targets and weights."""
+    """Defaults = the FTS paper: Table I design, Eq. 3 targets and weights.
+
+    Attributes
+    ----------
+    design : dict of str to float
+        The six Table I variables (R, l_s, l_p, t_c, t_s in m; alpha = l_g/l_p).
+    bounds : dict of str to (float, float)
+        Search bounds of each design variable (m; alpha dimensionless).
+    targets : dict of str to float
+        Eq. 3 targets: ``stroke_m`` (m), ``k_out_n_per_m`` (N/m), ``f_hz`` (Hz).
+    weights : dict of str to float
+        Eq. 3 weights of the stroke, k_out and f terms.
+    constraints : dict of str to float
+        ``fatigue_safety_factor_min`` and ``min_feature_m`` (m).
+    material : dict of str to float
+        Overrides of the template's material (SI: Pa, kg/m^3, ...).
+    actuator : Actuator
+        The piezo actuator and its amplifier (stiffness, free stroke, voltage, gain,
+        capacitance; SI).
+    fatigue : Fatigue
+        Fatigue data of the spring steel for Eq. 4 (Pa).
+    template : str
+        The packaged mechanism template's name.
+    fixed : dict of str to float
+        Template parameters held at other values than the template's.
+    source : str
+        Where the configuration came from (the TOML file, or the defaults).
+    term_scales : dict of str to float or None
+        What each term of Eq. 3 is divided by (stroke in m, k_out in N/m, f in Hz); None: its
+        target.
+    """
 
     design: dict[str, float] = field(default_factory=lambda: {
         "R": 1.3e-3, "l_s": 4.6e-3, "l_p": 8e-3, "t_c": 0.4e-3, "t_s": 0.4e-3, "alpha": 0.37})

@@ -170,10 +170,24 @@ class PidOptions:
 class PidDesign:
     """Result of :func:`tune_pid`: the controller artefact plus what the plots need.
 
-    ``omega`` (rad/s) is the first plant's design grid, ``plant_response`` the plant there as
-    the loop sees it, ``lines`` the constraint lines of Eq. 11 for its specs,
-    ``crossover_rad_s`` its crossover spec, ``margins`` its re-checked margins, ``stages``
-    the LP and refined designs.
+    Attributes
+    ----------
+    artefact : Controller
+        The ``fts.controller`` record (without provenance).
+    omega : (n,) ndarray of float
+        The first plant's design grid, rad/s.
+    plant_response : (n,) ndarray of complex
+        The first plant on ``omega`` as the loop sees it.
+    lines : Lines
+        The constraint lines of Eq. 11 for its specs.
+    crossover_rad_s : float
+        Its crossover spec, rad/s.
+    margins : Margins
+        Its margins, re-checked on a fine grid.
+    stages : DesignStages
+        The LP and refined designs.
+    loop_values : (n,) ndarray of complex
+        L = C P on ``omega`` (as the loop runs it).
     """
 
     artefact: Controller

@@ -78,13 +78,23 @@ ABOVE_FRF_POINTS = 2048
 class RepetitiveOptions:
     """Every option of :func:`design_repetitive` (SI, Hz where a name says ``_hz``).
 
-    ``repetitive_hz`` is the revolution frequency F (the spindle's revolutions per second);
-    ``repetitive_q_cutoff_hz`` the cut-off of Q (None: the highest that meets the condition
-    with the margin, from the designed loop's -3 dB bandwidth down); ``repetitive_gain`` k in
-    (0, 2); ``repetitive_margin`` in [0, 0.9]: the
-    condition must stay at or below 1 - margin; ``learning_half_taps`` M (L has 2M + 1 taps,
-    M of lead; at most N/8); ``use_frf`` designs L on the first plant's measured FRF (also
-    when it has no model); ``plant_labels`` name the plants in messages and records.
+    Attributes
+    ----------
+    repetitive_hz : float
+        The revolution frequency F (the spindle's revolutions per second), Hz.
+    repetitive_q_cutoff_hz : float or None
+        The cut-off of Q, Hz; None: the highest that meets the condition with the margin, from
+        the designed loop's -3 dB bandwidth down.
+    repetitive_gain : float
+        The learning gain k, in (0, 2).
+    repetitive_margin : float
+        In [0, 0.9]: the stability condition must stay at or below 1 - margin.
+    learning_half_taps : int
+        M: the learning filter L has 2M + 1 taps, M of them lead (at most N/8).
+    use_frf : bool
+        Design L on the first plant's measured FRF (also when it has no model).
+    plant_labels : sequence of str or None
+        Names of the plants in messages and records.
     """
 
     repetitive_hz: float
@@ -116,9 +126,16 @@ class LoopData:
 class RepetitiveResult:
     """Result of :func:`design_repetitive`.
 
-    ``artefact`` is the controller with its ``repetitive`` record; ``filters`` the filters
-    that run; ``loops`` every closed loop checked and ``conditions`` the condition on each
-    one's grid (for plots).
+    Attributes
+    ----------
+    artefact : Controller
+        The controller with its ``repetitive`` record.
+    filters : RepetitiveFilters
+        The filters that run (Q, interpolation, learning filter).
+    loops : list of LoopData
+        Every closed loop checked.
+    conditions : list of ndarray
+        The stability condition on each loop's grid (for plots).
     """
 
     artefact: Controller

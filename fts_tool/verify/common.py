@@ -165,6 +165,13 @@ class VerifyResult:
 
     ``omega``, ``loop``, ``margins``, ``closed_loop`` and ``traces`` are the first plant's
     (the only one's, for a single plant); ``plants`` has every plant's.
+
+    Attributes
+    ----------
+    artefact : Report
+        The ``fts.report`` record (without provenance).
+    plants : list of PlantResult
+        Per plant: its grid, checked loop, margins, closed loops and simulations.
     """
 
     artefact: Report
