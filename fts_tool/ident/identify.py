@@ -79,19 +79,44 @@ GAIN_PLAUSIBLE = {("V", "m"): 1e-2}
 class IdentifyOptions:
     """Model structure, band, periodic-data and order settings of :func:`identify`.
 
-    ``model``: ``auto`` (default: the structure chosen by held-out validation among Eq. 8
-    and rational models), ``fts3`` or ``rational``; ``weighting``: ``auto`` (chosen by
-    validation), ``none``, ``coherence`` or ``variance``; ``max_validation_error``: the
-    held-out NRMSE above which the model is flagged as not validated (``fit.flags``);
-    ``max_order`` bounds the automatic order scan (poles; default the package maximum);
-    ``progress(stage, done, total)`` is called as the work advances (the CLI's bar);
-    ``hold``: how a time series' input reached the plant: ``zoh`` (default: held for a sample
-    by a DAQ's DAC; the hold's droop sinc(f/fs) is taken out of the estimate and its half
-    sample is ``model.hold_delay_s``) or ``none`` (the input was measured as it acted);
-    ``channel`` (``OUT,IN``, names or 1-based numbers) takes one channel of multi-input data
-    (its FRF matrix estimated from every input) as a single-channel plant;
-    ``names`` maps parameter names to the names the caller uses for them in the texts the
-    artefact stores (the CLI gives its flags; default the Python names).
+    Attributes
+    ----------
+    model : {"auto", "fts3", "rational"}
+        ``auto`` (default): the structure chosen by held-out validation among Eq. 8 and
+        rational models; ``fts3``: the FTS paper's Eq. 8; ``rational``: poles and zeros.
+    weighting : {"auto", "noise", "none", "coherence", "variance"}
+        Weights of the fit (``auto``: chosen by validation; ``noise``: by the measured FRF's
+        standard deviation per line).
+    hold : {"zoh", "none"}
+        How a time series' input reached the plant: ``zoh`` (held for a sample by a DAQ's DAC;
+        the hold's droop sinc(f/fs) is taken out of the estimate and its half sample is
+        ``model.hold_delay_s``) or ``none`` (the input was measured as it acted).
+    max_validation_error : float
+        The held-out NRMSE (fraction, 0.15 = 15 %) above which the model is flagged as not
+        validated (``fit.flags``).
+    n_poles, n_zeros : int or None
+        Rational model: the numbers of poles and zeros (None: chosen by the order scan).
+    order_auto : bool
+        Choose the rational order by validation (also when ``n_poles`` is None).
+    estimate_delay : bool
+        Fit a pure delay (False: the delay is held at 0).
+    fmin, fmax : float or None
+        The band fitted, Hz (default: the data's).
+    period_samples : int or None
+        The period of a periodic excitation, samples (default: detected).
+    skip_periods : int or None
+        Leading transient periods to drop (default: a transient first period is found and
+        dropped).
+    max_order : int or None
+        Bound of the automatic order scan, poles (default the package maximum).
+    progress : callable or None
+        ``progress(stage, done, total)``, called as the work advances (the CLI's bar).
+    channel : str or None
+        ``OUT,IN`` (names or 1-based numbers): one channel of multi-input data (its FRF matrix
+        estimated from every input) taken as a single-channel plant.
+    names : mapping of str to str or None
+        Parameter names -> the names the caller uses for them in the texts the artefact stores
+        (the CLI gives its flags; default the Python names).
     """
 
     model: str = "auto"
