@@ -44,7 +44,37 @@ def template_path(name: str) -> Path:
 
 @dataclass(frozen=True)
 class OptimizeConfig:
-    """Defaults = the FTS paper: Table I design, Eq. 3 targets and weights."""
+    """Defaults = the FTS paper: Table I design, Eq. 3 targets and weights.
+
+    Attributes
+    ----------
+    design : dict of str to float
+        The six Table I variables (R, l_s, l_p, t_c, t_s in m; alpha = l_g/l_p).
+    bounds : dict of str to (float, float)
+        Search bounds of each design variable (m; alpha dimensionless).
+    targets : dict of str to float
+        Eq. 3 targets: ``stroke_m`` (m), ``k_out_n_per_m`` (N/m), ``f_hz`` (Hz).
+    weights : dict of str to float
+        Eq. 3 weights of the stroke, k_out and f terms.
+    constraints : dict of str to float
+        ``fatigue_safety_factor_min`` and ``min_feature_m`` (m).
+    material : dict of str to float
+        Overrides of the template's material (SI: Pa, kg/m^3, ...).
+    actuator : Actuator
+        The piezo actuator and its amplifier (stiffness, free stroke, voltage, gain,
+        capacitance; SI).
+    fatigue : Fatigue
+        Fatigue data of the spring steel for Eq. 4 (Pa).
+    template : str
+        The packaged mechanism template's name.
+    fixed : dict of str to float
+        Template parameters held at other values than the template's.
+    source : str
+        Where the configuration came from (the TOML file, or the defaults).
+    term_scales : dict of str to float or None
+        What each term of Eq. 3 is divided by (stroke in m, k_out in N/m, f in Hz); None: its
+        target.
+    """
 
     design: dict[str, float] = field(default_factory=lambda: {
         "R": 1.3e-3, "l_s": 4.6e-3, "l_p": 8e-3, "t_c": 0.4e-3, "t_s": 0.4e-3, "alpha": 0.37})
@@ -145,7 +175,26 @@ def _table(data: dict[str, Any], table: str, where: str) -> dict[str, float]:
 
 
 def load_config(path: str | os.PathLike[str] | None) -> OptimizeConfig:
-    """Read an optimisation config (TOML); tables left out take the paper's values."""
+    """Read an optimisation config (TOML); tables left out take the paper's values.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        A TOML file with any of the tables ``design``, ``bounds``, ``targets``, ``weights``,
+        ``constraints``, ``material``, ``actuator``, ``fatigue``, ``template`` (SI values:
+        m, Pa, kg/m^3, Hz); ``None`` gives the FTS paper's configuration.
+
+    Returns
+    -------
+    OptimizeConfig
+        The paper's configuration updated with the file's tables (``source`` = the path).
+
+    Raises
+    ------
+    InputError
+        The file is missing or not TOML, a table or key is unknown, a value is not a number,
+        the template is not a packaged name, or the design is outside its bounds.
+    """
     cfg = OptimizeConfig()
     if path is None:
         return cfg
@@ -256,6 +305,20 @@ def _worker_cost(X: NDArray) -> NDArray:
     return _batch_cost(_WORKER["mech"], _WORKER["cfg"], X)
 
 
+# a Dask worker's configuration and its mechanism, built once per configuration shipped (one
+# tuple: the worker's threads may read it while another replaces it)
+_REMOTE: dict[str, tuple[OptimizeConfig, Mechanism]] = {}
+
+
+def _remote_cost(X: NDArray, payload: OptimizeConfig) -> NDArray:
+    """A batch's costs on a Dask worker (:class:`fts_tool._dask.DaskPool`)."""
+    pair = _REMOTE.get("pair")
+    if pair is None or pair[0] is not payload:
+        pair = (payload, payload.mechanism())
+        _REMOTE["pair"] = pair
+    return _batch_cost(pair[1], pair[0], X)
+
+
 def _bounds(cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
     lo = np.array([cfg.bounds[k][0] for k in DESIGN_VARS])
     hi = np.array([cfg.bounds[k][1] for k in DESIGN_VARS])
@@ -269,13 +332,15 @@ def _bounds(cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
 
 
 def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
-                    popsize: int = 15, workers: int = 1, tol: float = 1e-3,
+                    popsize: int = 15, workers: int | str = 1, tol: float = 1e-3,
                     progress: Callable[[int, float], None] | None = None) -> OptimizeResult:
     """Minimise Eq. 3 over the six Table I variables by differential evolution.
 
     The population is evaluated as one batch per generation (``vectorized=True``); with
-    ``workers > 1`` the batch is split over that many processes. A design's cost does not
-    depend on the batch it is evaluated in, so the optimum is the same for any ``workers``.
+    ``workers > 1`` the batch is split over that many processes, with a Dask scheduler
+    address (``tcp://host:port``) over the threads of that cluster's workers. A design's cost
+    does not depend on the batch it is evaluated in, so the optimum is the same for any
+    ``workers``.
     """
     from concurrent.futures import ProcessPoolExecutor
 
@@ -285,17 +350,25 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     lo, hi = _bounds(cfg)
     history: list[float] = []
     count = [0]
-    pool = ProcessPoolExecutor(workers, initializer=_worker_init,
-                               initargs=(cfg, os.getpid())) if workers > 1 else None
+    remote = None
+    if isinstance(workers, str):
+        from .._dask import DaskPool
+
+        remote = DaskPool(workers, cfg)
+    pool = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(cfg, os.getpid())
+                               ) if isinstance(workers, int) and workers > 1 else None
 
     def batch_cost(X: NDArray) -> NDArray:
         X = np.atleast_2d(X)
         if X.shape[0] != len(DESIGN_VARS):
             X = X.T
         count[0] += X.shape[1]
+        if remote is not None:
+            parts = [c for c in np.array_split(X, remote.slots, axis=1) if c.size]
+            return np.concatenate(remote.map(_remote_cost, parts))
         if pool is None:
             return _batch_cost(mech, cfg, X)
-        chunks = np.array_split(X, workers, axis=1)
+        chunks = np.array_split(X, int(workers), axis=1)
         return np.concatenate(list(pool.map(_worker_cost, [c for c in chunks if c.size])))
 
     def callback(intermediate_result: Any) -> None:
@@ -313,6 +386,8 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
+        if remote is not None:
+            remote.close()
     design = {k: float(v) for k, v in zip(DESIGN_VARS, res.x, strict=True)}
     perf = evaluate(mech, design, cfg.actuator, cfg.fatigue)
     o, terms = objective(perf, cfg)
