@@ -15,12 +15,50 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import InputError
 from .reproduction import KINDS, Row, Section
 from .reproduction import render as render_sections
 
-__all__ = ["Row", "Section", "KINDS", "compute_sections", "render", "DOC"]
+__all__ = ["Row", "Section", "KINDS", "compute_sections", "render", "DOC", "DOC_NAME",
+           "find_doc"]
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "reproduction.md"
+DOC_NAME = Path("docs") / "reproduction.md"
+# the checkout's file, for the tests of an editable install (an installed package has no docs/)
+DOC = Path(__file__).resolve().parents[2] / DOC_NAME
+
+
+def find_doc(path: Path | None, cwd: Path) -> Path:
+    """The reproduction table to check or rewrite: ``path`` when given, else
+    ``docs/reproduction.md`` under ``cwd`` (the repository root), never a location inside the
+    installed package (which holds no docs/ after a non-editable install).
+
+    Parameters
+    ----------
+    path : Path or None
+        The file named by the user; it must exist.
+    cwd : Path
+        The working directory, searched for ``docs/reproduction.md`` when ``path`` is None.
+
+    Returns
+    -------
+    Path
+        An existing file.
+
+    Raises
+    ------
+    InputError
+        The file does not exist (named, with where it was looked for).
+    """
+    if path is not None:
+        if not Path(path).is_file():
+            raise InputError(f"no such file {path}", where="${path}",
+                             hint="give an existing docs/reproduction.md")
+        return Path(path)
+    target = Path(cwd) / DOC_NAME
+    if not target.is_file():
+        raise InputError(f"no {DOC_NAME.as_posix()} in {cwd}: run from the repository root",
+                         hint="or give its ${path}")
+    return target
 
 HEADER = """# Reproduction of the papers' numbers
 
