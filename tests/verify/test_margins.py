@@ -74,3 +74,48 @@ def test_bandwidth_first_order():
     f = bandwidth_hz(lambda x: freq_response([1.0], [1 / wb, 1.0], x), w)
     expected = wb * np.sqrt(10 ** 0.3 - 1) / (2 * np.pi)
     assert f == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("as_frf", [False, True])
+@pytest.mark.parametrize("tau", [0.0, 3e-5, 1e-4, 2.5e-4])
+def test_delay_margin_of_an_integrator_with_a_delay_is_the_closed_form(as_frf, tau):
+    """L = k e^{-s tau}/s: |L| = 1 at omega_c = k, PM = pi/2 - k tau, so the delay margin is
+    PM/omega_c = pi/(2k) - tau (the extra delay that brings L to -1). Issue 27 reported
+    ``delay_margin_s = 0.0`` for an array (FRF) input; here the array and the function agree
+    with the closed form, and the reported margin is the least over the crossings."""
+    k = 2 * np.pi * 700.0
+    w = np.geomspace(2 * np.pi * 1, 2 * np.pi * 1e4, 4000)
+
+    def loop(x):
+        return k / (1j * x) * np.exp(-1j * x * tau)
+
+    m = loop_margins(loop(w) if as_frf else loop, w)
+    expect = np.pi / (2 * k) - tau
+    tol = 2e-4 if as_frf else 1e-10
+    assert m.delay_margin_s == pytest.approx(expect, rel=tol)
+    assert m.delay_margins_s.size == 1
+    assert m.delay_margin_s == pytest.approx(float(np.min(m.delay_margins_s)), rel=1e-12)
+    assert m.phase_margin_deg == pytest.approx(90 - np.degrees(k * tau), abs=1e-6 if not as_frf
+                                               else 2e-3)
+
+
+@pytest.mark.parametrize("as_frf", [False, True])
+def test_delay_margin_is_the_least_over_several_crossings(as_frf):
+    """A loop that crosses |L| = 1 three times (k/s plus a resonance that lifts |L| above 1
+    again near 3 kHz): the delay margin is the least of PM_i/omega_i, with a negative PM_i
+    taken + 360 deg (MATLAB allmargin), each computed here from the loop's own crossing."""
+    k, w0, zeta = 2 * np.pi * 500.0, 2 * np.pi * 3000.0, 0.01
+    w = np.geomspace(2 * np.pi * 10, 2 * np.pi * 3e4, 20000)
+
+    def loop(x):
+        s = 1j * x
+        return k / s * w0**2 / (s**2 + 2 * zeta * w0 * s + w0**2) * np.exp(-s * 2e-5)
+
+    m = loop_margins(loop(w) if as_frf else loop, w)
+    assert m.gain_crossovers_rad_s.size == 3
+    wc = m.gain_crossovers_rad_s
+    pm = np.angle(loop(wc)) + np.pi  # in (0, 2 pi]: the lag that reaches -1
+    pm = np.mod(pm, 2 * np.pi)
+    expect = float(np.min(pm / wc))
+    assert m.delay_margin_s == pytest.approx(expect, rel=2e-3 if as_frf else 1e-9)
+    assert m.delay_margin_s > 0
