@@ -34,6 +34,14 @@ if TYPE_CHECKING:
     )
     from .errors import FtsError, InfeasibleError, InputError, SchemaError, SolverError
     from .ident.identify import IdentifyOptions, IdentifyResult, identify
+    from .interop import (
+        LoopSystems,
+        controller_blocks,
+        frf_frd,
+        loop_systems,
+        margins_grid,
+        sampled_plant,
+    )
     from .io import FrfTable, TimeSeries, read_measurement
     from .lti import Margins, Tf, loop_margins
     from .mechanism.optimize import OptimizeConfig, load_config
@@ -63,6 +71,12 @@ _LAZY = {
     "IdentifyOptions": "fts_tool.ident.identify",
     "IdentifyResult": "fts_tool.ident.identify",
     "identify": "fts_tool.ident.identify",
+    "LoopSystems": "fts_tool.interop",
+    "controller_blocks": "fts_tool.interop",
+    "frf_frd": "fts_tool.interop",
+    "loop_systems": "fts_tool.interop",
+    "margins_grid": "fts_tool.interop",
+    "sampled_plant": "fts_tool.interop",
     "FrfTable": "fts_tool.io",
     "TimeSeries": "fts_tool.io",
     "read_measurement": "fts_tool.io",
@@ -99,7 +113,8 @@ __all__ = ["__version__", "DISTRIBUTION", "Controller", "Mechanism", "Plant", "R
           "controller_tf", "plant_model", "plant_tf", "IffResult", "tune_iff", "PidDesign",
           "tune_pid", "VerifyOptions", "VerifyResult", "Requirements", "load_requirements",
           "check", "repetitive_tf", "RepetitiveOptions", "RepetitiveResult",
-          "design_repetitive"]
+          "design_repetitive", "LoopSystems", "controller_blocks", "frf_frd", "loop_systems",
+          "margins_grid", "sampled_plant"]
 
 
 def __getattr__(name: str) -> Any:
