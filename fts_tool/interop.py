@@ -33,6 +33,7 @@ from .errors import InputError
 from .lti import DTf, StateSpace, frequency_grid, zoh_plant
 from .lti.sampled import dtf_state_space, zoh_state_space
 from .systems import plant_model
+from .units import hz_to_rad_s
 
 if TYPE_CHECKING:
     import control
@@ -267,7 +268,7 @@ def frf_frd(plant: Plant) -> control.FrequencyResponseData:
         raise InputError("expected a measured 'frf' in the plant, found none", where="${plant}")
     f = np.asarray(plant.frf.freq_hz, float)
     h = np.asarray(plant.frf.re, float) + 1j * np.asarray(plant.frf.im, float)
-    return control.frd(h, 2 * np.pi * f)
+    return control.frd(h, hz_to_rad_s(f))
 
 
 def margins_grid(plant: Plant, sample_rate_hz: float, *, f_lo_hz: float = 1.0,

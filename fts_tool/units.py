@@ -7,11 +7,16 @@ once, when a value enters or leaves the tool.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, overload
 
 from .errors import InputError
 
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
 __all__ = ["UNITS", "SIGNAL_UNITS", "parse_unit", "to_si", "from_si", "si_unit", "parse_quantity",
-           "parse_level"]
+           "parse_level", "hz_to_rad_s", "rad_s_to_hz"]
 
 # unit -> (SI unit, factor to SI)
 UNITS: dict[str, tuple[str, float]] = {
@@ -47,6 +52,9 @@ UNITS: dict[str, tuple[str, float]] = {
     "mrad/s": ("rad/s", 1e-3),
     "N*m": ("N*m", 1.0),
     "mN*m": ("N*m", 1e-3),
+    # an encoder's or a DAC's unit: dimensionless, kept as its own unit so a plant in
+    # counts/V is never read as m/V
+    "counts": ("counts", 1.0),
     "Hz": ("Hz", 1.0),
     "kHz": ("Hz", 1e3),
     "s": ("s", 1.0),
@@ -57,13 +65,15 @@ UNITS: dict[str, tuple[str, float]] = {
 _ALIASES = {"µm": "um", "μm": "um", "micron": "um", "µrad": "urad", "μrad": "urad",
             "µs": "us", "μs": "us", "hz": "Hz", "khz": "kHz", "v": "V", "mv": "mV",
             "µm/s": "um/s", "μm/s": "um/s", "m/s2": "m/s^2", "m/s²": "m/s^2", "Nm": "N*m",
-            "N.m": "N*m", "N·m": "N*m", "mNm": "mN*m"}
+            "N.m": "N*m", "N·m": "N*m", "mNm": "mN*m",
+            "count": "counts", "cnt": "counts", "cts": "counts"}
 
 
 _KINDS = {"m": "a length", "V": "a voltage", "A": "a current", "N": "a force",
           "rad": "an angle", "Hz": "a frequency", "s": "a time", "W": "a power",
           "K": "a temperature difference", "Pa": "a pressure", "m/s": "a velocity",
-          "m/s^2": "an acceleration", "rad/s": "an angular rate", "N*m": "a torque"}
+          "m/s^2": "an acceleration", "rad/s": "an angular rate", "N*m": "a torque",
+          "counts": "a count"}
 
 
 def parse_unit(unit: str, *, where: str = "unit", like: str | tuple[str, ...] | None = None
@@ -88,7 +98,8 @@ def parse_unit(unit: str, *, where: str = "unit", like: str | tuple[str, ...] | 
 
 # what a measured input or output can be in (SI; temperatures in K, as differences: no
 # offset unit such as degC, whose conversion is not a factor)
-SIGNAL_UNITS = ("m", "V", "A", "N", "rad", "W", "K", "Pa", "m/s", "m/s^2", "rad/s", "N*m")
+SIGNAL_UNITS = ("m", "V", "A", "N", "rad", "W", "K", "Pa", "m/s", "m/s^2", "rad/s", "N*m",
+                "counts")
 
 
 def si_unit(unit: str) -> str:
@@ -133,3 +144,54 @@ def parse_level(text: str, *, where: str = "value") -> tuple[float, bool]:
     if not (value >= 0 and math.isfinite(value)):
         raise InputError(f"expected a finite, non-negative level, found {text!r}", where=where)
     return value, relative
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+@overload
+def hz_to_rad_s(f_hz: float) -> float: ...
+@overload
+def hz_to_rad_s(f_hz: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+
+def hz_to_rad_s(f_hz: float | NDArray[np.float64]) -> float | NDArray[np.float64]:
+    """A frequency in Hz as an angular frequency in rad/s (omega = 2 pi f).
+
+    The one Hz -> rad/s conversion of fts: a ``*_hz`` value becomes an ``omega`` /
+    ``*_rad_s`` one here, never by a hand-written ``2 * pi`` (where 2 pi is physics, e.g. a
+    phase 2 pi f t, it stays).
+
+    Parameters
+    ----------
+    f_hz : float or ndarray
+        Frequency, Hz.
+
+    Returns
+    -------
+    float or ndarray
+        Angular frequency, rad/s (same shape).
+    """
+    return f_hz * _TWO_PI
+
+
+@overload
+def rad_s_to_hz(omega: float) -> float: ...
+@overload
+def rad_s_to_hz(omega: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+
+def rad_s_to_hz(omega: float | NDArray[np.float64]) -> float | NDArray[np.float64]:
+    """An angular frequency in rad/s as a frequency in Hz (f = omega / (2 pi)).
+
+    Parameters
+    ----------
+    omega : float or ndarray
+        Angular frequency, rad/s.
+
+    Returns
+    -------
+    float or ndarray
+        Frequency, Hz (same shape).
+    """
+    return omega / _TWO_PI

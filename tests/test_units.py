@@ -22,3 +22,19 @@ def test_quantity():
     assert parse_quantity("3", default_unit="um") == pytest.approx(3e-6)
     with pytest.raises(InputError):
         parse_quantity("3 V", default_unit="m")
+
+
+def test_counts_is_a_dimensionless_signal_unit_of_its_own():
+    """An encoder's output in counts (issue 27 item 5): accepted as a plant's unit, spelled
+    count/cnt/cts too, never converted to or from a length."""
+    from fts_tool.artefacts import parse_artefact
+    from fts_tool.units import parse_unit, si_unit
+
+    assert parse_unit("cnt") == parse_unit("count") == "counts" and si_unit("cts") == "counts"
+    assert to_si(4096.0, "counts") == 4096.0
+    p = parse_artefact({"schema": "fts.plant/1", "units": {"input": "V", "output": "counts"},
+                        "model": {"structure": "rational", "num": [800.0], "den": [1.0, 1.0]}},
+                       "plant")
+    assert p.units.output == "counts"
+    with pytest.raises(ValueError, match="not a length"):
+        parse_unit("counts", like="m")

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..units import hz_to_rad_s
 from .tf import Tf, trim
 
 __all__ = ["frequency_grid"]
@@ -39,7 +40,7 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
     if not (f_min_hz > 0 and f_max_hz > f_min_hz):
         raise InputError(f"expected 0 < f_min < f_max, found {f_min_hz} and {f_max_hz} Hz",
                          where="frequency grid")
-    parts = [2 * np.pi * np.geomspace(f_min_hz, f_max_hz, n)]
+    parts = [hz_to_rad_s(np.geomspace(f_min_hz, f_max_hz, n))]
     for item in systems or []:
         roots = item.poles if isinstance(item, Tf) else np.roots(trim(item))
         for r in roots:
@@ -47,12 +48,12 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
             if wn == 0 or r.imag <= 0:
                 continue
             zeta = -r.real / wn
-            if zeta < 0.2 and 2 * np.pi * f_min_hz < wn < 2 * np.pi * f_max_hz:
+            if zeta < 0.2 and hz_to_rad_s(f_min_hz) < wn < hz_to_rad_s(f_max_hz):
                 half = max(8 * zeta, 1e-4) * wn
                 # quadratic spacing puts most points at the peak
                 u = np.linspace(-1, 1, per_mode)
                 parts.append(wn + half * np.sign(u) * u**2)
     if extra_hz is not None:
-        parts.append(2 * np.pi * np.atleast_1d(np.asarray(extra_hz, float)))
+        parts.append(hz_to_rad_s(np.atleast_1d(np.asarray(extra_hz, float))))
     omega = np.unique(np.concatenate(parts))
     return omega[(omega > 0)]

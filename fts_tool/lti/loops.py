@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
+from ..units import hz_to_rad_s, rad_s_to_hz
 from .discrete import DTf, StateSpace, cascade_realise, discretize
 from .grid import frequency_grid
 from .margins import Margins, loop_margins, nyquist_unstable_closed_loop_poles
@@ -132,7 +133,7 @@ class PlantView:
             if not self.sampled:
                 return h
             assert self.sample_rate_hz is not None
-            return frf_zoh(w / (2 * np.pi), h, self.sample_rate_hz, m / self.sample_rate_hz)
+            return frf_zoh(rad_s_to_hz(w), h, self.sample_rate_hz, m / self.sample_rate_hz)
         assert self.model is not None
         if not self.sampled:
             return self.model.response(w)
@@ -142,7 +143,7 @@ class PlantView:
 
     def _frf_at(self, w: Array) -> CArray:
         assert self.freq_hz is not None and self.h is not None
-        lines = 2 * np.pi * self.freq_hz
+        lines = hz_to_rad_s(self.freq_hz)
         lo, hi = lines[0] * (1 - 1e-12), lines[-1] * (1 + 1e-12)
         if np.any(w < lo) or np.any(w > hi):
             raise InputError(f"expected frequencies inside the FRF's band {self.freq_hz[0]:g}-"
@@ -164,8 +165,8 @@ class PlantView:
         clipped below the Nyquist frequency of a sampled loop."""
         if self.use_frf:
             assert self.freq_hz is not None
-            return 2 * np.pi * self.freq_hz
-        hi = min(f_hi_hz, 0.999 * self.nyquist_rad_s / (2 * np.pi))
+            return hz_to_rad_s(self.freq_hz)
+        hi = min(f_hi_hz, rad_s_to_hz(0.999 * self.nyquist_rad_s))
         lo = min(f_lo_hz, hi / 10)
         systems = [self.model] if self.model is not None else []
         return frequency_grid(lo, hi, n, systems, per_mode=per_mode, extra_hz=[
@@ -244,7 +245,7 @@ class Violation:
     def describe(self) -> str:
         """'phase margin 43.2 deg < 50 deg at 612 Hz'."""
         unit = {"phase_margin_deg": " deg", "crossover_hz": " Hz"}.get(self.spec, "")
-        at = f" at {self.omega_rad_s / (2 * np.pi):.4g} Hz" if np.isfinite(
+        at = f" at {rad_s_to_hz(self.omega_rad_s):.4g} Hz" if np.isfinite(
             self.omega_rad_s) else ""
         rel = ">" if self.spec == "max_sensitivity" else "<"
         return (f"{self.spec.replace('_deg', '').replace('_', ' ')} {self.value:.4g}{unit} "
@@ -449,7 +450,7 @@ def _frf_closed_contour(k: Tf | DTf | InputLoop, view: PlantView, w: Array, valu
     lines = np.asarray(w, float)
     top = abs(values[-1])
     if top >= FRF_TOP_GAIN:
-        raise _Undecided(f"the loop gain at the FRF's highest line ({lines[-1] / (2 * np.pi):.4g}"
+        raise _Undecided(f"the loop gain at the FRF's highest line ({rad_s_to_hz(lines[-1]):.4g}"
                          f" Hz) is {top:.3g}: a Nyquist count on a measured FRF needs |L| < "
                          f"{FRF_TOP_GAIN:g} there (what the loop does above it is not measured)")
     w0 = float(lines[0])
@@ -471,7 +472,7 @@ def _asymptote_deviation(view: PlantView) -> float:
     integrators give (real times (j w)^-n: -n 90 deg, or 180 deg more for a negative gain,
     e.g. a pole in the right half-plane), reduced to (-90, 90] deg."""
     assert view.freq_hz is not None
-    p0 = complex(view.response(np.array([2 * np.pi * view.freq_hz[0]]))[0])
+    p0 = complex(view.response(np.array([hz_to_rad_s(view.freq_hz[0])]))[0])
     n = view.integrators
     return float((np.angle(p0) + n * np.pi / 2 + np.pi / 2) % np.pi - np.pi / 2)
 
@@ -488,7 +489,7 @@ def check_frf_asymptote(view: PlantView) -> None:
         Named ``${open_loop_integrators}``.
     """
     assert view.freq_hz is not None
-    lines = 2 * np.pi * view.freq_hz
+    lines = hz_to_rad_s(view.freq_hz)
     n = view.integrators
     last = max(1, int(np.searchsorted(lines, lines[0] * 10**0.25)) - 1)
     pl = view.response(lines[[0, last]])
@@ -523,8 +524,8 @@ def _violations(m: Margins, specs: LoopSpecs) -> list[Violation]:
     if specs.crossover_hz is not None:
         wc = m.gain_crossovers_rad_s
         lowest = float(np.min(wc)) if wc.size else np.nan
-        if not (lowest / (2 * np.pi) >= specs.crossover_hz):
-            out.append(Violation("crossover_hz", lowest / (2 * np.pi), specs.crossover_hz,
+        if not (rad_s_to_hz(lowest) >= specs.crossover_hz):
+            out.append(Violation("crossover_hz", rad_s_to_hz(lowest), specs.crossover_hz,
                                  lowest if np.isfinite(lowest) else 2 * np.pi *
                                  specs.crossover_hz))
     if specs.max_sensitivity is not None and m.peak_sensitivity > specs.max_sensitivity:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..units import rad_s_to_hz
 
 __all__ = ["Margins", "loop_margins", "nyquist_unstable_closed_loop_poles", "bandwidth_hz"]
 
@@ -63,17 +64,17 @@ class Margins:
     def crossover_hz(self) -> float:
         """Lowest gain-crossover frequency, Hz (``nan`` when |L| never crosses 1)."""
         w = self.gain_crossovers_rad_s
-        return float(np.min(w)) / (2 * np.pi) if w.size else float("nan")
+        return rad_s_to_hz(float(np.min(w))) if w.size else float("nan")
 
     @property
     def pm_frequency_hz(self) -> float:
         """Gain crossover of the reported phase margin, Hz."""
-        return self.pm_frequency_rad_s / (2 * np.pi)
+        return rad_s_to_hz(self.pm_frequency_rad_s)
 
     @property
     def gm_frequency_hz(self) -> float:
         """Phase crossover of the reported gain margin, Hz."""
-        return self.gm_frequency_rad_s / (2 * np.pi)
+        return rad_s_to_hz(self.gm_frequency_rad_s)
 
     @property
     def min_phase_margin_deg(self) -> float:
@@ -312,10 +313,10 @@ def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3
         return float("inf")
     i = int(below[0])
     if i == 0:
-        return float(w[0] / (2 * np.pi))
+        return rad_s_to_hz(float(w[0]))
     if fn is not None:
         x = _refine(lambda x: float(20 * np.log10(abs(fn(np.array([x]))[0])) - level),
                     w[i - 1], w[i])
     else:
         x = _interp_root(w[i - 1], w[i], db[i - 1] - level, db[i] - level)
-    return x / (2 * np.pi)
+    return rad_s_to_hz(x)

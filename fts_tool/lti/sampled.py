@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..units import hz_to_rad_s
 from .discrete import DTf, SosDTf, StateSpace, cascade_realise
 from .tf import Tf, trim
 
@@ -172,7 +173,7 @@ def frf_zoh(freq_hz: ArrayLike, h: ArrayLike, sample_rate_hz: float,
 
     Aliasing is ignored: valid well below the Nyquist frequency.
     """
-    w = 2 * np.pi * np.asarray(freq_hz, dtype=float)
+    w = hz_to_rad_s(np.asarray(freq_hz, dtype=float))
     T = 1.0 / sample_rate_hz
     hold = (1 - np.exp(-1j * w * T)) / (1j * w * T)
     return np.asarray(np.asarray(h, dtype=complex) * hold * np.exp(-1j * w * extra_delay_s),
@@ -186,7 +187,7 @@ def tustin_s(omega: ArrayLike, sample_rate_hz: float, prewarp_hz: float | None) 
     w = np.asarray(omega, dtype=float)
     T = 1.0 / sample_rate_hz
     if prewarp_hz:
-        w1 = 2 * np.pi * prewarp_hz
+        w1 = hz_to_rad_s(prewarp_hz)
         c = w1 / np.tan(w1 * T / 2)
     else:
         c = 2.0 / T

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from ..artefacts import DesignStage, LoopCheck, Predicted, TrackingSine
 from ..errors import InputError
 from ..lti import DTf, LoopResult, Margins, Tf, bandwidth_hz, controller_as_run
+from ..units import hz_to_rad_s
 from .design import DesignPlant, Evaluation, Problem, Stage, evaluate
 
 __all__ = ["loop_check", "stage_record", "predicted", "finite"]
@@ -87,7 +88,7 @@ def predicted(problem: Problem, ev: Evaluation, ff: Tf | None, sine: TrackingSin
         fp = f_run.response(dp.check) * dp.check_values
         bw_ff = finite(bandwidth_hz((loop + fp) / (1 + loop), dp.check))
     tracking = None
-    w_tr = np.array([2 * np.pi * sine.frequency_hz])
+    w_tr = np.array([hz_to_rad_s(sine.frequency_hz)])
     if dp.view.sampled and w_tr[0] >= dp.view.nyquist_rad_s:
         l_tr = None  # a sine at or above the Nyquist frequency is not tracked by this loop
     else:

@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..lti import Margins, Tf, frequency_grid
 from ..progress import Progress
 from ..sim import BoucWen, SimResult, Surface, calibrate_bouc_wen
+from ..units import rad_s_to_hz
 
 __all__ = ["VerifyOptions", "VerifyResult", "PlantResult", "DEFAULT_VARIATIONS", "finite",
            "analysis_grid", "loop_metrics", "hysteresis_for", "saturation_for", "spread",
@@ -211,8 +212,8 @@ def analysis_grid(systems: Iterable[Tf], hint_hz: float | None = None, *, n: int
     """A grid from four decades below the slowest to 50x the fastest pole of ``systems``."""
     items = list(systems)
     ws = [abs(r) for t in items for r in t.poles if abs(r) > 0]
-    lo = min(ws) / (2 * np.pi) if ws else 1.0
-    hi = max(ws) / (2 * np.pi) if ws else 1e4
+    lo = rad_s_to_hz(min(ws)) if ws else 1.0
+    hi = rad_s_to_hz(max(ws)) if ws else 1e4
     if hint_hz:
         lo, hi = min(lo, hint_hz), max(hi, hint_hz)
     return frequency_grid(lo / 1e4, hi * 50, n, items, per_mode=per_mode)
@@ -232,9 +233,9 @@ def loop_metrics(m: Margins, stable: bool, unstable_poles: int | None = None, *,
         peak_sensitivity=finite(m.peak_sensitivity),
         peak_complementary=finite(m.peak_complementary),
         crossings=Crossings(
-            gain_crossovers_hz=[float(w / (2 * np.pi)) for w in m.gain_crossovers_rad_s],
+            gain_crossovers_hz=[float(rad_s_to_hz(w)) for w in m.gain_crossovers_rad_s],
             phase_margins_deg=[float(v) for v in m.phase_margins_deg],
-            phase_crossovers_hz=[float(w / (2 * np.pi)) for w in m.phase_crossovers_rad_s],
+            phase_crossovers_hz=[float(rad_s_to_hz(w)) for w in m.phase_crossovers_rad_s],
             gain_margins=[finite(v) for v in m.gain_margins]),
         closed_loop_stable=bool(stable), unstable_closed_loop_poles=unstable_poles)
 

@@ -39,6 +39,7 @@ from ..lti import (
     origin_poles,
 )
 from ..systems import plant_model
+from ..units import hz_to_rad_s, rad_s_to_hz
 from .common import VerifyOptions, analysis_grid, finite, loop_metrics
 from .sampling import LoopSettings, plant_delay_after_hold
 
@@ -126,14 +127,14 @@ def plant_views(plant: Plant, c_cont: Tf, loop: LoopSettings, opts: VerifyOption
             raise InputError(f"expected FRF lines below the Nyquist frequency {fs / 2:g} Hz, "
                              f"found {np.count_nonzero(keep)}", where="${plant}: frf")
         samp = PlantView.of_frf(f[keep], h_free[keep], fs, m, **counts, model=model)
-        w = 2 * np.pi * f
+        w = hz_to_rad_s(f)
         return _Views(cont, samp, w, w[keep], model)
     model = plant_model(plant)
     plant_delay_after_hold(model, loop.hold_delay_s, loop.hold_from)
     cont = PlantView.of_model(model)
     samp = PlantView.of_model(model, fs, m, hold_delay_s=loop.hold_delay_s)
     w = analysis_grid([model, c_cont], hint_hz)
-    ws = samp.grid(w[0] / (2 * np.pi), nyq, 4000, per_mode=1500,
+    ws = samp.grid(rad_s_to_hz(w[0]), nyq, 4000, per_mode=1500,
                    extra_hz=[hint_hz] if hint_hz else None)
     return _Views(cont, samp, w, ws, model)
 
@@ -170,7 +171,7 @@ def closed_record(t: CArray, w: Array, stable: bool) -> ClosedLoopMetrics:
     mag = np.abs(t)
     return ClosedLoopMetrics(bandwidth_hz=finite(bandwidth_hz(t, w)),
                              peak_db=finite(20 * np.log10(np.max(mag) / mag[0])),
-                             peak_hz=finite(w[int(np.argmax(mag))] / (2 * np.pi)),
+                             peak_hz=finite(rad_s_to_hz(w[int(np.argmax(mag))])),
                              closed_loop_stable=bool(stable))
 
 
