@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,14 +37,37 @@ class BoucWen:
     gamma: float
     n: int = 1
 
+    def _explicit(self, h: Any, dv: Any) -> Any:
+        """The explicit update h + alpha dv - beta |dv| h - gamma dv |h| (module docstring,
+        n = 1), on floats or arrays alike: the one formula :meth:`step` and :meth:`run`
+        share."""
+        return h + self.alpha * dv - self.beta * abs(dv) * h - self.gamma * dv * abs(h)
+
+    def _too_big(self, dv: Any) -> Any:
+        """Whether an increment is integrated exactly instead (floats or arrays)."""
+        return (self.beta + self.gamma) * abs(dv) > MAX_STEP_DECAY
+
     def step(self, h: NDArray[np.float64], dv: NDArray[np.float64]) -> NDArray[np.float64]:
-        """One increment of the state (vectorised over a batch)."""
+        """One increment of the state (vectorised over a batch).
+
+        Parameters
+        ----------
+        h : ndarray
+            The state before the increment (the input's units).
+        dv : ndarray
+            The increment of the input v (broadcast against ``h``).
+
+        Returns
+        -------
+        ndarray
+            The state after it.
+        """
         # the explicit update is the model while (beta + gamma)|dv| is small; a larger
         # increment (a command step, a fast transient) is integrated exactly instead: one
         # explicit update would overshoot and can grow without bound (it had made stable
         # loops "diverge")
-        big = (self.beta + self.gamma) * np.abs(dv) > MAX_STEP_DECAY
-        out = h + self.alpha * dv - self.beta * np.abs(dv) * h - self.gamma * dv * np.abs(h)
+        big = self._too_big(np.asarray(dv))
+        out = self._explicit(np.asarray(h), np.asarray(dv))
         if np.any(big):
             out = np.array(out, dtype=float, copy=True)
             hh, dd = np.broadcast_to(h, out.shape), np.broadcast_to(dv, out.shape)
@@ -76,18 +100,28 @@ class BoucWen:
         return h
 
     def run(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The state h along the input path ``v``."""
-        # the same increment as :meth:`step`, on Python floats (a scalar loop, ~5x faster)
-        a, b, g = float(self.alpha), float(self.beta), float(self.gamma)
+        """The state h along the input path ``v`` (h = 0 at the first sample).
+
+        The increments of :meth:`step` one after the other, on Python floats (a scalar loop
+        is ~5x faster than one-element arrays): the same :meth:`_explicit` update and the
+        same exact integration of a large increment.
+
+        Parameters
+        ----------
+        v : (n,) ndarray
+            The input path.
+
+        Returns
+        -------
+        (n,) ndarray
+            h at every sample.
+        """
         vs = np.asarray(v, float).tolist()
         out = [0.0] * len(vs)
         hk = 0.0
         for k in range(1, len(vs)):
             dv = vs[k] - vs[k - 1]
-            if (b + g) * abs(dv) <= MAX_STEP_DECAY:
-                hk = hk + a * dv - b * abs(dv) * hk - g * dv * abs(hk)
-            else:
-                hk = self._exact(hk, dv)
+            hk = self._exact(hk, dv) if self._too_big(dv) else float(self._explicit(hk, dv))
             out[k] = hk
         return np.array(out) if vs else np.zeros_like(v)
 
