@@ -298,14 +298,23 @@ class LoopCheck(Frozen):
     """One plant's loop as re-checked exactly (``None`` margin = infinite).
 
     ``phase_margin_deg`` and ``gain_margin`` are the worst over every crossing (the specs hold
-    at every one); ``crossover_hz`` the lowest gain crossover.
+    at every one), in MATLAB's convention as in ``predicted`` and the verify report: the
+    phase margin 180 deg + angle L at the gain crossover where |PM| is least, signed (negative
+    when L crosses in the upper half-plane), taken at ``phase_margin_hz``; the gain margin the
+    one nearest 0 dB, at ``phase_crossover_hz``. ``crossover_hz`` is the lowest gain
+    crossover (what the crossover spec constrains).
     """
 
     plant: str
     gain_margin: float | None = None
     gain_margin_db: float | None = Field(None, json_schema_extra=unit("dB"))
     phase_margin_deg: float | None = Field(None, json_schema_extra=unit("deg"))
-    crossover_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
+    crossover_hz: float | None = Field(None, description="lowest gain crossover",
+                                       json_schema_extra=unit("Hz"))
+    phase_margin_hz: float | None = Field(None, description="crossover of the reported PM",
+                                          json_schema_extra=unit("Hz"))
+    phase_crossover_hz: float | None = Field(None, description="phase crossover of the "
+                                             "reported GM", json_schema_extra=unit("Hz"))
     peak_sensitivity: float | None = None
     closed_loop_stable: bool
     meets_specs: bool

@@ -363,16 +363,18 @@ def _stages_table(c: Any) -> Any:
     rows = [("LP" if st.method == "lp" else "refined", *([short[lc.plant]] if several else []),
              f"{st.integral_gain:.4g}",
              f"{fmt(lc.gain_margin, '.3f')} ({fmt(lc.gain_margin_db, '.2f')})",
-             fmt(lc.phase_margin_deg, ".2f"), fmt_sig(lc.crossover_hz),
+             f"{fmt(lc.phase_margin_deg, '.2f')} ({fmt_sig(lc.phase_margin_hz)})",
+             fmt_sig(lc.crossover_hz),
              fmt(lc.peak_sensitivity, ".3f"),
              "met" if lc.meets_specs else "; ".join(lc.violations))
             for st in c.design.stages for lc in st.loops]
     title = "design stages (re-checked on the exact loop)"
     table = Table(title=title if several else f"{title}: {labels[0] if labels else ''}",
                   header_style="bold", box=box.SIMPLE_HEAD, show_edge=False,
-                  caption="LP: the paper's LP (Eqs. 10-11); refined: the true specs' optimum")
-    cols = ("stage", *(["plant"] if several else []), "ki", "GM abs (dB)", "PM deg", "f_c Hz",
-            "Ms", "specs")
+                  caption="LP: the paper's LP (Eqs. 10-11); refined: the true specs' optimum; "
+                  "PM at the crossover it is taken at, f_c the lowest crossover")
+    cols = ("stage", *(["plant"] if several else []), "ki", "GM abs (dB)", "PM deg (Hz)",
+            "f_c Hz", "Ms", "specs")
     for k, col in enumerate(cols):
         if col in ("plant", "specs"):  # text may wrap on a narrow terminal
             table.add_column(col, justify="left", overflow="fold",
@@ -421,9 +423,10 @@ def _iff_rows(c: Any) -> list[tuple[str, str, str]]:
         rows.append((f"tracking gain ({c.tracking.kind})", fmt(c.tracking.gain), ""))
         g = c.tracking.integral
         if g is not None:
+            gm_abs = 10 ** (g.gain_margin_db / 20) if g.gain_margin_db is not None else None
             rows.append(("  plain integral (Eq. 19): gain, GM, bandwidth",
-                         f"{g.gain:.4g}, {fmt(g.gain_margin_db, '.1f')} dB, "
-                         f"{g.bandwidth_hz:.0f} Hz", ""))
+                         f"{g.gain:.4g}, {fmt(gm_abs, '.3f')} ({fmt(g.gain_margin_db, '.1f')} "
+                         f"dB), {g.bandwidth_hz:.0f} Hz", ""))
     return rows
 
 
@@ -444,9 +447,13 @@ def _predicted_rows(c: Any) -> list[tuple[str, str, str]]:
     p = c.predicted
     if p is None:
         return []
-    rows = [("gain margin", f"{fmt(p.gain_margin, '.3f')} ({fmt(p.gain_margin_db, '.2f')} dB)",
-             "abs (dB)"),
-            ("phase margin", fmt(p.phase_margin_deg, ".2f"), "deg"),
+    # each margin beside the crossing it was taken at; the lowest crossover apart (the one
+    # the crossover spec constrains)
+    rows = [("gain margin (at phase crossover)",
+             f"{fmt(p.gain_margin, '.3f')} ({fmt(p.gain_margin_db, '.2f')} dB) at "
+             f"{fmt_sig(p.phase_crossover_hz)}", "abs (dB) at Hz"),
+            ("phase margin (at its crossover)",
+             f"{fmt(p.phase_margin_deg, '.2f')} at {fmt_sig(p.phase_margin_hz)}", "deg at Hz"),
             ("gain crossover (lowest)", fmt_sig(p.crossover_hz), "Hz"),
             ("delay margin", *fmt_duration(p.delay_margin_s or None)),
             ("closed-loop -3 dB bandwidth", fmt_sig(p.bandwidth_hz), "Hz")]

@@ -319,8 +319,13 @@ def _failures(report: Any) -> None:
 def _loop_rows(t: Any, label: str, lp: Any) -> None:
     if lp is None:
         return
-    t.add_row(f"{label}: GM / PM", f"{fmt(lp.gain_margin, '.3f')} / "
-              f"{fmt(lp.phase_margin_deg, '.2f')}", "abs / deg")
+    # GM in abs and dB, each margin beside the crossing it was taken at (MATLAB's
+    # convention: the PM of least |PM|, signed, at its own crossover, not the lowest one)
+    t.add_row(f"{label}: GM",
+              f"{fmt(lp.gain_margin, '.3f')} ({fmt(lp.gain_margin_db, '.2f')} dB) at "
+              f"{fmt_sig(lp.phase_crossover_hz)}", "abs (dB) at Hz")
+    t.add_row(f"{label}: PM", f"{fmt(lp.phase_margin_deg, '.2f')} at "
+              f"{fmt_sig(lp.phase_margin_hz)}", "deg at Hz")
     t.add_row(f"{label}: lowest crossover / 1/Ms", f"{fmt_sig(lp.crossover_hz)} / "
               f"{fmt(lp.stability_margin, '.3f')}", "Hz / -")
     dm, dm_unit = fmt_duration(lp.delay_margin_s)
@@ -356,7 +361,8 @@ def _plant_table(pv: Any, title: str, unit: str = "m") -> Any:
     mc = m.monte_carlo
     if mc is not None:
         t.add_row("Monte-Carlo stable fraction", f"{mc.stable_fraction:.3f}", "")
-        t.add_row("Monte-Carlo worst PM", fmt(mc.phase_margin_deg.worst, ".2f"), "deg")
+        t.add_row("Monte-Carlo worst PM (least |PM|)", fmt(mc.phase_margin_deg.worst, ".2f"),
+                  "deg")
         e = mc.tracking.max_abs_error_m.worst
         k, shown = _error_scale(unit)
         t.add_row("Monte-Carlo worst max |error|", fmt(e * k if e else None, ".3f"), shown)

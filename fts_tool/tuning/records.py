@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ..artefacts import DesignStage, LoopCheck, Predicted, TrackingSine
 from ..errors import InputError
-from ..lti import DTf, LoopResult, Margins, Tf, bandwidth_hz, controller_as_run
+from ..lti import DTf, LoopResult, Tf, bandwidth_hz, controller_as_run
 from ..units import hz_to_rad_s
 from .design import DesignPlant, Evaluation, Problem, Stage, evaluate
 
@@ -26,20 +26,18 @@ def finite(x: float | None) -> float | None:
     return None if x is None or not np.isfinite(x) else float(x)
 
 
-def _worst_gm(m: Margins) -> float:
-    """The gain margin nearest 0 dB over every phase crossing (inf without one)."""
-    g = m.gain_margins
-    return float(g[np.argmin(np.abs(np.log(g)))]) if g.size else float("inf")
-
-
 def loop_check(label: str, r: LoopResult) -> LoopCheck:
-    """One plant's loop as a record: worst margins over every crossing."""
+    """One plant's loop as a record, in the convention of ``predicted`` and of the verify
+    report (MATLAB ``allmargin``): the phase margin 180 deg + angle L at the crossover where
+    |PM| is least, signed, with that crossover; the gain margin nearest 0 dB, with its phase
+    crossover; the lowest crossover apart."""
     m = r.margins
-    gm = _worst_gm(m)
-    return LoopCheck(plant=label, gain_margin=finite(gm),
-                     gain_margin_db=finite(20 * np.log10(gm)) if gm > 0 else None,
-                     phase_margin_deg=finite(m.min_phase_margin_deg),
+    return LoopCheck(plant=label, gain_margin=finite(m.gain_margin),
+                     gain_margin_db=finite(m.gain_margin_db),
+                     phase_margin_deg=finite(m.phase_margin_deg),
                      crossover_hz=finite(m.crossover_hz),
+                     phase_margin_hz=finite(m.pm_frequency_hz),
+                     phase_crossover_hz=finite(m.gm_frequency_hz),
                      peak_sensitivity=finite(m.peak_sensitivity), closed_loop_stable=r.stable,
                      meets_specs=r.meets_specs, violations=[v.describe() for v in r.violations])
 

@@ -331,11 +331,22 @@ def saturation_for(plant: Plant, opts: VerifyOptions) -> float | None:
 
 
 def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
-    """Worst (min or max) and the 5/50/95 % percentiles of the finite values."""
+    """Worst and the 5/50/95 % percentiles of the finite values.
+
+    ``worst`` is "min", "max", "min_abs" (the value of least magnitude, its sign kept: a
+    MATLAB-signed phase margin, -60 deg being worse than +70 deg) or "min_abs_log" (the
+    value nearest 1: a gain margin, 0.5 on a conditionally stable loop being as far from
+    0 dB as 2)."""
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, float)
     fin = v[np.isfinite(v)]
     if fin.size == 0:
         return Spread(worst=None, p5=None, p50=None, p95=None)
-    w = np.min(v) if worst == "min" else np.max(v)
+    if worst == "min_abs":  # an infinite margin (no crossing) is never the worst
+        w = fin[int(np.argmin(np.abs(fin)))]
+    elif worst == "min_abs_log":
+        with np.errstate(divide="ignore"):
+            w = fin[int(np.argmin(np.abs(np.log(np.abs(fin)))))]
+    else:
+        w = np.min(v) if worst == "min" else np.max(v)
     return Spread(worst=finite(w), p5=finite(np.percentile(fin, 5)),
                   p50=finite(np.percentile(fin, 50)), p95=finite(np.percentile(fin, 95)))

@@ -107,8 +107,8 @@ def _engine(figs: list[_Figures], simulate: Callable[[], tuple[str, NDArray[np.f
     return MonteCarloMetrics(
         samples=len(plants), seed=opts.seed, variations=variations,
         stable_fraction=float(np.mean(stable)),
-        gain_margin=spread([f.gain_margin for f in figs], "min"),
-        phase_margin_deg=spread([f.phase_margin_deg for f in figs], "min"),
+        gain_margin=spread([f.gain_margin for f in figs], "min_abs_log"),
+        phase_margin_deg=spread([f.phase_margin_deg for f in figs], "min_abs"),
         bandwidth_hz=spread([f.bandwidth_hz for f in figs], "min"),
         damping=spread(damping, "min") if damping is not None else None,
         tracking=MonteCarloTracking(scenario=scenario_name, max_abs_error_m=spread(err, "max")))

@@ -161,7 +161,10 @@ def test_several_plants_get_a_stage_table_with_short_names_and_whole_numbers(tmp
     rows = [ln.split() for ln in r.stderr.splitlines() if ln.strip().startswith("LP ")]
     assert [row[1] for row in rows] == ["g1.json", "g2.json", "g3.json"]
     for row, loop in zip(rows, c["design"]["stages"][0]["loops"], strict=True):
-        assert float(row[6]) == pytest.approx(loop["crossover_hz"], rel=1e-4)
+        # "PM deg (Hz)": the PM beside the crossover it was taken at, then the lowest one
+        assert float(row[5]) == pytest.approx(loop["phase_margin_deg"], abs=6e-3)
+        assert float(row[6].strip("()")) == pytest.approx(loop["phase_margin_hz"], rel=1e-4)
+        assert float(row[7]) == pytest.approx(loop["crossover_hz"], rel=1e-4)
         assert float(row[2]) == pytest.approx(c["design"]["stages"][0]["integral_gain"],
                                               rel=1e-3)
         assert row[-1] == "met"
