@@ -38,7 +38,8 @@ def test_verify_passes_with_junit_and_plots(designed):
                 str(d / "j.xml"), "--plots", str(d / "plots"), "--phase-margin-min-deg", "45")
     assert r.code == 0, r.stderr
     assert r.stdout == "" and "PASSED" in r.stderr
-    assert "loop (sampled): GM / PM" in r.stderr and "loop (continuous design)" in r.stderr
+    assert "loop (sampled): GM" in r.stderr and "loop (sampled): PM" in r.stderr
+    assert "loop (continuous design)" in r.stderr
     rep = json.loads((d / "report.json").read_text())
     assert rep["schema"] == "fts.report/4" and rep["passed"] is True
     assert len(rep["plants"]) == 1 and rep["settings"]["loop"] == "sampled"
