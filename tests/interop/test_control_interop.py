@@ -115,7 +115,7 @@ def test_closed_loops_are_the_textbook_formulas(paper):
         # the first -3 dB point below the gain at the grid's 1 Hz (z = 1 is a pole of the
         # blocks), by bisection on the python-control system itself
         t_sys = ls.closed_loops[k]
-        level = abs(t[0]) / np.sqrt(2)
+        level = abs(t[0]) * 10 ** (-3 / 20)  # MATLAB's 3 dB exactly
         mag = np.abs(t)
         i = int(np.flatnonzero(mag < level)[0])
         lo, hi = w[i - 1], w[i]
@@ -123,8 +123,7 @@ def test_closed_loops_are_the_textbook_formulas(paper):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if abs(_resp(t_sys, np.array([mid]))[0]) >= level else (lo, mid)
         bw = report.metrics.closed_loop[k].bandwidth_hz
-        # the report interpolates |T| in dB between the lines of its 0.35 %-spaced grid
-        assert lo / (2 * np.pi) == pytest.approx(bw, rel=2e-3), k
+        assert lo / (2 * np.pi) == pytest.approx(bw, rel=1e-6), k
     assert set(controller_blocks(c)) == set(ls.blocks)
 
 

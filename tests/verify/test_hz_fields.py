@@ -29,6 +29,7 @@ from .independent import lifted_plant
 W0 = 2 * math.pi * EQ19_PARAMS["f0_hz"]
 NUM = [EQ19_PARAMS["gain"] * W0**2]
 DEN = np.polymul([EQ19_PARAMS["tau_s"], 1.0], [1.0, 2 * EQ19_PARAMS["zeta"] * W0, W0**2])
+DROP = 10 ** (-3 / 20)  # MATLAB bandwidth: 3 dB exactly (not 1/sqrt(2), 3.0103 dB)
 
 
 @pytest.fixture(scope="module")
@@ -114,6 +115,23 @@ def test_the_controllers_hz_fields_are_its_continuous_loops(paper):
     j = int(np.argmin(np.abs(np.log(gms))))
     assert pred.phase_crossover_hz == pytest.approx(wp[j], rel=1e-7)
     assert pred.gain_margin == pytest.approx(gms[j], rel=1e-7)
+    # the DOB's Q and the feedforward's Q_c = F_c P_m are Butterworth low-passes: -3 dB at
+    # their cut-offs
+    q, ff = c.dob.q, c.feedforward
+    wq, wf = 2 * np.pi * c.dob.cutoff_hz, 2 * np.pi * ff.cutoff_hz
+    assert abs(np.polyval(q.num, 1j * wq) / np.polyval(q.den, 1j * wq)) == pytest.approx(
+        1 / math.sqrt(2), rel=1e-9)
+    qc = np.polyval(ff.num, 1j * wf) / np.polyval(ff.den, 1j * wf) * np.polyval(
+        NUM, 1j * wf) / np.polyval(DEN, 1j * wf)
+    assert abs(qc) == pytest.approx(1 / math.sqrt(2), rel=1e-9)
+    # closed-loop -3 dB bandwidths of r -> y, without and with the feedforward F_c
+    t = lambda w: loop(w) / (1 + loop(w))  # noqa: E731
+    t_ff = lambda w: (loop(w) + np.polyval(ff.num, 1j * w) / np.polyval(ff.den, 1j * w)  # noqa: E731
+                      * np.polyval(NUM, 1j * w) / np.polyval(DEN, 1j * w)) / (1 + loop(w))
+    for fn, field in ((t, pred.bandwidth_hz), (t_ff, pred.bandwidth_with_ff_hz)):
+        level = abs(fn(np.array([2 * np.pi * 1e-3]))[0]) * DROP
+        bw = _crossings(fn, 1e-3, 20e3, lambda v, lv=level: np.abs(v) - lv)[0]
+        assert field == pytest.approx(bw, rel=1e-6)
 
 
 def test_the_reports_hz_fields_are_its_loops(paper):
@@ -139,10 +157,9 @@ def test_the_reports_hz_fields_are_its_loops(paper):
                                                          _gain)[0], rel=1e-6)
     # closed loop r -> y of the PID: the first -3 dB point below its 1 Hz gain
     t = lambda w: loop(w) / (1 + loop(w))  # noqa: E731
-    level = abs(t(np.array([2 * np.pi * 1.0]))[0]) / math.sqrt(2)
+    level = abs(t(np.array([2 * np.pi * 1.0]))[0]) * DROP
     bw = _crossings(t, 1.0, top, lambda v: np.abs(v) - level)
-    # the report interpolates |T| in dB between the lines of its 0.35 %-spaced grid
-    assert report.metrics.closed_loop["pid"].bandwidth_hz == pytest.approx(bw[0], rel=2e-3)
+    assert report.metrics.closed_loop["pid"].bandwidth_hz == pytest.approx(bw[0], rel=1e-6)
 
 
 def test_margins_frequencies_are_hz_of_the_closed_forms():
