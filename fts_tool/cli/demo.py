@@ -58,9 +58,10 @@ def _table(s: Any, out: Path) -> None:
               f"{s.identified_zeta:.5f} / {s.identified_gain_um_per_v:.4f} µm/V")
     t.add_row("PID ρ1 / ρ2 / ρ3", f"{s.kp_v_per_um:.3f} V/µm / {s.ki_v_per_um_s:.0f} "
               f"V/(µm·s) / {s.kd_v_s_per_um:.3e} V·s/µm")
-    t.add_row("gain margin / phase margin", f"{s.gain_margin:.2f} "
-              f"({s.gain_margin_db:.1f} dB) / {s.phase_margin_deg:.1f}°")
-    t.add_row("crossover / bandwidth PID / PID+FF", f"{s.crossover_hz:.0f} / "
+    t.add_row("gain margin / phase margin (at its crossover)", f"{s.gain_margin:.2f} "
+              f"({s.gain_margin_db:.1f} dB) / {s.phase_margin_deg:.1f}° at "
+              f"{s.phase_margin_hz:.0f} Hz")
+    t.add_row("lowest crossover / bandwidth PID / PID+FF", f"{s.crossover_hz:.0f} / "
               f"{s.bandwidth_pid_hz:.0f} / {s.bandwidth_full_hz:.0f} Hz")
     t.add_row("max error 100 Hz 5 µm: PID / +FF / +FF+DOB",
               f"{s.error_pid_um:.3f} / {s.error_pid_ff_um:.3f} / "

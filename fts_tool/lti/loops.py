@@ -248,6 +248,9 @@ class Violation:
         at = f" at {rad_s_to_hz(self.omega_rad_s):.4g} Hz" if np.isfinite(
             self.omega_rad_s) else ""
         rel = ">" if self.spec == "max_sensitivity" else "<"
+        if self.spec == "gain_margin" and self.value > 0:  # abs and dB, as every summary
+            return (f"gain margin {self.value:.4g} ({20 * np.log10(self.value):.3g} dB) "
+                    f"{rel} {self.limit:.4g} ({20 * np.log10(self.limit):.3g} dB){at}")
         return (f"{self.spec.replace('_deg', '').replace('_', ' ')} {self.value:.4g}{unit} "
                 f"{rel} {self.limit:.4g}{unit}{at}")
 

@@ -78,8 +78,8 @@ def _margin_checks(prefix: str, lp: LoopMetrics | None, gm: float | None, pm: fl
     where = describe_loop(lp, what)
     return [
         limit_check(f"{prefix}gain_margin", lp.gain_margin, gm, "abs", "min_abs_log",
-                    plant=plant, detail=f"{where}: gain margin {_fmt(lp.gain_margin)}"
-                    f"{_at(lp.phase_crossover_hz)}"),
+                    plant=plant, detail=f"{where}: gain margin {_fmt(lp.gain_margin)} "
+                    f"({_fmt(lp.gain_margin_db)} dB){_at(lp.phase_crossover_hz)}"),
         limit_check(f"{prefix}phase_margin_deg", lp.phase_margin_deg, pm, "deg", "min_abs",
                     plant=plant, detail=f"{where}: phase margin {_fmt(lp.phase_margin_deg)} "
                     f"deg{_at(lp.phase_margin_hz)}"),

@@ -64,6 +64,7 @@ class DemoSummary:
     timings: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
+    phase_margin_hz: float | None = None  # the crossover the PM is taken at
 
 
 def _sha(text: str) -> str:
@@ -151,7 +152,7 @@ def _summary(c: dict[str, Any], seconds: float, timings: dict[str, float]) -> De
         crossover_hz=m.loop.crossover_hz, bandwidth_pid_hz=m.closed_loop["pid"].bandwidth_hz,
         bandwidth_full_hz=m.bandwidth_hz, error_pid_um=err("pid"), error_pid_ff_um=err("pid+ff"),
         error_pid_ff_dob_um=err("pid+ff+dob"), passed=report.passed, seconds=seconds,
-        timings=timings,
+        timings=timings, phase_margin_hz=m.loop.phase_margin_hz,
         warnings=list(c["plant"].fit.warnings if c["plant"].fit else []) + list(report.warnings))
 
 
@@ -270,8 +271,8 @@ def _rows(s: DemoSummary) -> list[tuple[str, str]]:
         ("PID ρ1 / ρ2 / ρ3", f"{s.kp_v_per_um:.3f} V/µm / {s.ki_v_per_um_s:.0f} V/(µm·s) "
          f"/ {s.kd_v_s_per_um:.3e} V·s/µm"),
         ("gain margin", f"{s.gain_margin:.2f} ({s.gain_margin_db:.1f} dB)"),
-        ("phase margin", f"{s.phase_margin_deg:.1f}°"),
-        ("gain crossover", f"{s.crossover_hz:.0f} Hz"),
+        ("phase margin", f"{s.phase_margin_deg:.1f}° at {s.phase_margin_hz:.0f} Hz"),
+        ("gain crossover (lowest)", f"{s.crossover_hz:.0f} Hz"),
         ("−3 dB bandwidth PID / PID+FF", f"{s.bandwidth_pid_hz:.0f} / "
          f"{s.bandwidth_full_hz:.0f} Hz"),
         ("100 Hz, 5 µm tracking, max error PID / +FF / +FF+DOB",
