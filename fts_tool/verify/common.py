@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..lti import Margins, Tf, frequency_grid
 from ..progress import Progress
 from ..sim import BoucWen, SimResult, Surface, calibrate_bouc_wen
+from ..units import rad_s_to_hz
 
 __all__ = ["VerifyOptions", "VerifyResult", "PlantResult", "DEFAULT_VARIATIONS", "finite",
            "analysis_grid", "loop_metrics", "hysteresis_for", "saturation_for", "spread",
@@ -218,8 +219,8 @@ def analysis_grid(systems: Iterable[Tf], hint_hz: float | None = None, *, n: int
     """A grid from four decades below the slowest to 50x the fastest pole of ``systems``."""
     items = list(systems)
     ws = [abs(r) for t in items for r in t.poles if abs(r) > 0]
-    lo = min(ws) / (2 * np.pi) if ws else 1.0
-    hi = max(ws) / (2 * np.pi) if ws else 1e4
+    lo = rad_s_to_hz(min(ws)) if ws else 1.0
+    hi = rad_s_to_hz(max(ws)) if ws else 1e4
     if hint_hz:
         lo, hi = min(lo, hint_hz), max(hi, hint_hz)
     return frequency_grid(lo / 1e4, hi * 50, n, items, per_mode=per_mode)
@@ -239,9 +240,9 @@ def loop_metrics(m: Margins, stable: bool, unstable_poles: int | None = None, *,
         peak_sensitivity=finite(m.peak_sensitivity),
         peak_complementary=finite(m.peak_complementary),
         crossings=Crossings(
-            gain_crossovers_hz=[float(w / (2 * np.pi)) for w in m.gain_crossovers_rad_s],
+            gain_crossovers_hz=[float(rad_s_to_hz(w)) for w in m.gain_crossovers_rad_s],
             phase_margins_deg=[float(v) for v in m.phase_margins_deg],
-            phase_crossovers_hz=[float(w / (2 * np.pi)) for w in m.phase_crossovers_rad_s],
+            phase_crossovers_hz=[float(rad_s_to_hz(w)) for w in m.phase_crossovers_rad_s],
             gain_margins=[finite(v) for v in m.gain_margins]),
         closed_loop_stable=bool(stable), unstable_closed_loop_poles=unstable_poles)
 
@@ -337,11 +338,22 @@ def saturation_for(plant: Plant, opts: VerifyOptions) -> float | None:
 
 
 def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
-    """Worst (min or max) and the 5/50/95 % percentiles of the finite values."""
+    """Worst and the 5/50/95 % percentiles of the finite values.
+
+    ``worst`` is "min", "max", "min_abs" (the value of least magnitude, its sign kept: a
+    MATLAB-signed phase margin, -60 deg being worse than +70 deg) or "min_abs_log" (the
+    value nearest 1: a gain margin, 0.5 on a conditionally stable loop being as far from
+    0 dB as 2)."""
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, float)
     fin = v[np.isfinite(v)]
     if fin.size == 0:
         return Spread(worst=None, p5=None, p50=None, p95=None)
-    w = np.min(v) if worst == "min" else np.max(v)
+    if worst == "min_abs":  # an infinite margin (no crossing) is never the worst
+        w = fin[int(np.argmin(np.abs(fin)))]
+    elif worst == "min_abs_log":
+        with np.errstate(divide="ignore"):
+            w = fin[int(np.argmin(np.abs(np.log(np.abs(fin)))))]
+    else:
+        w = np.min(v) if worst == "min" else np.max(v)
     return Spread(worst=finite(w), p5=finite(np.percentile(fin, 5)),
                   p50=finite(np.percentile(fin, 50)), p95=finite(np.percentile(fin, 95)))
