@@ -46,7 +46,7 @@ def test_tune_on_a_named_channel_is_the_design_on_that_channel_alone(files, tmp_
     assert run_fts("tune", str(files["y2"]), *TUNE, "-o", str(alone)).code == 0
     assert _gains(by_name) == pytest.approx(_gains(alone), rel=1e-9)
     # the channel is said: in the summary and in the design record, by name either way
-    assert "mimo.json" in r.stderr and "(y2,u1)" in r.stderr
+    assert "mimo.json(y2,u1)" in "".join(r.stderr.split())  # the title may wrap
     for path in (by_name, by_number):
         design = json.loads(path.read_text())["design"]
         assert [p["plant"] for p in design["plants"]] == [f"{files['mimo']} (y2,u1)"]
