@@ -21,6 +21,8 @@ from .common import (
     figure_format,
     flag_names,
     fmt,
+    fmt_duration,
+    fmt_sig,
     no_effect,
     progress_bar,
     show,
@@ -224,8 +226,12 @@ def _summary(plant: Any, output: Path) -> None:
         sd = fit.param_std
         for row in _parameter_rows(plant):
             t.add_row(*row)
-        t.add_row("delay", fmt(m.delay_s * 1e6, ".4g"), _std(
-            sd["delay_s"] * 1e6 if "delay_s" in sd else None, ".2g"), "µs")
+        value, unit = fmt_duration(m.delay_s)
+        scale = {"µs": 1e6, "ms": 1e3, "s": 1.0}[unit]
+        t.add_row("delay", value, _std(sd["delay_s"] * scale if "delay_s" in sd else None,
+                                       ".2g"), unit)
+        if m.hold_delay_s:  # the summary's delay and the notes' fitted one differ by it
+            t.add_row("  of it, DAQ hold", fmt_sig(m.hold_delay_s * scale, 4), "", unit)
         band = f"{fit.fmin_hz:.4g}-{fit.fmax_hz:.5g} Hz"
         used = f", {fit.lines_used} lines" if fit.lines_used is not None else ""
         t.add_row("fit NRMSE (unweighted, lines fitted)", f"{100 * fit.nrmse:.3f} %", "",

@@ -99,8 +99,9 @@ def find_column(names: list[str], wanted: str, where: str, *, what: str = "colum
 
 
 def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
-                 notes: list[str]) -> str:
-    """The unit of a column: the one given, else the one its name declares, else the default.
+                 notes: list[str], option: str | None = None) -> str:
+    """The unit of a column: the one given, else the one its name declares, else the default
+    (said in ``notes``, naming the parameter ``option`` that gives it, when one does).
 
     Raises when the given unit and the name's unit have different SI dimensions or scale.
     """
@@ -113,6 +114,9 @@ def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
             notes.append(f"unit of column {ref.name!r} taken from its name: {ref.unit}")
         return ref.unit
     if given is None:
+        if option is not None:
+            notes.append(f"no unit in the name of column {ref.name!r}: taken as {default} "
+                         f"(${{{option}}})")
         return parse_unit(default)
     # a length, an angle or a force may each be a plant's output: only time must be time
     return parse_unit(given, where=where, like="s" if default == "s" else SIGNAL_UNITS)

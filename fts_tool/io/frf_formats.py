@@ -269,6 +269,10 @@ def _response_units(ratio: tuple[str, str] | None, input_unit: str | None,
                                  f"{found!r}, but {given!r} was given", where=where)
         out, inp = ratio
         notes.append(f"H's units taken from its column name: {out}/{inp}")
+    if out is None or inp is None:
+        # an analyser's "Magnitude (dB)" of Ch2/Ch1 is often V/V: say what is assumed
+        notes.append(f"no unit of H named in the file: taken as {out or 'm'}/{inp or 'V'} "
+                     "(${output_unit}, ${input_unit})")
     out, inp = out or "m", inp or "V"
     return si_unit(inp), si_unit(out), to_si(1.0, out) / to_si(1.0, inp)
 

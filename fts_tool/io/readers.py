@@ -234,6 +234,10 @@ def _numeric(a: NDArray[Any], name: str, where: str) -> NDArray[np.float64]:
     return np.asarray(arr, dtype=float).ravel()
 
 
+_TIME_HINT = "give the sample rate with ${fs}, or name the time column with ${time_col}"
+_COLUMNS_HINT = "name the input and output with ${input_col} and ${output_col}"
+
+
 class _Source:
     """Named columns of a CSV file or the arrays of an .npz/.mat file."""
 
@@ -251,9 +255,14 @@ class _Source:
         self.path = path
         self.names = sorted(self.arrays) if self.arrays is not None else self.header.names
 
-    def find(self, wanted: str) -> ColumnRef:
+    def find(self, wanted: str, hint: str | None = None) -> ColumnRef:
         what = "array" if self.arrays is not None else "column"
-        return find_column(self.names, wanted, self.where, what=what)
+        try:
+            return find_column(self.names, wanted, self.where, what=what)
+        except InputError as err:
+            if hint is None or err.hint is not None:
+                raise
+            raise InputError(err.message, where=err.where, hint=hint) from None
 
     def load(self, refs: list[ColumnRef]) -> list[NDArray[np.float64]]:
         if self.arrays is not None:
@@ -319,21 +328,23 @@ def read_timeseries(path: str | os.PathLike[str], *, time_col: str = "t",
     src = _Source(path)
     where = src.where
     notes: list[str] = []
-    refs = [src.find(input_col), src.find(output_col)]
+    refs = [src.find(input_col, _COLUMNS_HINT), src.find(output_col, _COLUMNS_HINT)]
     if force_col:
         refs.append(src.find(force_col))
     def flag(name: str, given: str | None) -> str:  # an explicit unit is the option's
         return where if given is None else "${" + name + "}"
 
-    units = [resolve_unit(refs[0], input_unit, "V", flag("input_unit", input_unit), notes),
-             resolve_unit(refs[1], output_unit, "m", flag("output_unit", output_unit), notes)]
+    units = [resolve_unit(refs[0], input_unit, "V", flag("input_unit", input_unit), notes,
+                          "input_unit"),
+             resolve_unit(refs[1], output_unit, "m", flag("output_unit", output_unit), notes,
+                          "output_unit")]
     if force_col:
         units.append(resolve_unit(refs[2], force_unit, "N", flag("force_unit", force_unit),
                                   notes))
     rate = _check_fs(fs, "${fs}") if fs is not None else src.stored_fs()
     t_ref = None
     if rate is None:
-        t_ref = src.find(time_col)
+        t_ref = src.find(time_col, _TIME_HINT)
         t_unit = resolve_unit(t_ref, None, "s", where, notes)
         if si_unit(t_unit) != "s":
             raise InputError(f"column {t_ref.name!r}: expected a time unit, found {t_unit!r}",
@@ -523,15 +534,17 @@ def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col:
                         ) -> MultiSeries:
     where = src.where
     notes: list[str] = list(src.preamble_notes())
-    refs_u = [src.find(n) for n in ins]
-    refs_y = [src.find(n) for n in outs]
+    refs_u = [src.find(n, _COLUMNS_HINT) for n in ins]
+    refs_y = [src.find(n, _COLUMNS_HINT) for n in outs]
 
     def flag(name: str, given: str | None) -> str:
         return where if given is None else "${" + name + "}"
 
-    units_u = {resolve_unit(r, input_unit, "V", flag("input_unit", input_unit), notes)
+    units_u = {resolve_unit(r, input_unit, "V", flag("input_unit", input_unit), notes,
+                              "input_unit")
                for r in refs_u}
-    units_y = {resolve_unit(r, output_unit, "m", flag("output_unit", output_unit), notes)
+    units_y = {resolve_unit(r, output_unit, "m", flag("output_unit", output_unit), notes,
+                              "output_unit")
                for r in refs_y}
     if len(units_u) > 1 or len(units_y) > 1:
         raise InputError(f"expected the inputs in one unit and the outputs in one unit, found "
@@ -541,7 +554,7 @@ def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col:
     refs = refs_u + refs_y
     t_ref = None
     if rate is None:
-        t_ref = src.find(time_col)
+        t_ref = src.find(time_col, _TIME_HINT)
         refs.append(t_ref)
     cols = src.load(refs)
     for c, r in zip(cols, refs, strict=True):
