@@ -354,6 +354,8 @@ def excite_cmd(
     amplitude: float = typer.Option(1.0, "--amplitude", help="Peak, input units."),
     periods: int = typer.Option(1, "--periods", help="Multisine periods."),
     seed: int = typer.Option(0, "--seed"),
+    tail_s: float = typer.Option(0.0, "--tail-s", help="Chirp: silence after the sweep, s "
+                                 "(as long as the plant's delay and its modes' decay)."),
     quiet: bool = QuietOpt,
 ) -> None:
     """Write an excitation signal (columns t, u) for a measurement or fts simulate."""
@@ -370,11 +372,13 @@ def excite_cmd(
         for name, value, default in (("seed", seed, 0), ("periods", periods, 1)):
             if value != default:
                 raise no_effect(name, "with a chirp (a multisine option)")
+    elif tail_s:
+        raise no_effect("tail_s", "with a multisine (a periodic signal has no tail)")
     outs = OutputSet()
     target = outs.declare(output, what="excitation")
     if kind == "chirp":
-        t, u = chirp(f_start, f_stop, duration, fs, amplitude)
-        extra = ""
+        t, u = chirp(f_start, f_stop, duration, fs, amplitude, tail_s=tail_s)
+        extra = f", then {tail_s:g} s of silence" if tail_s else ""
     else:
         t, u, p = multisine(f_start, f_stop, duration, fs, amplitude, periods=periods,
                             seed=seed)

@@ -61,6 +61,7 @@ class FrfEstimate:
     resolution_hz: float | None = None  # the estimate's DFT line spacing
     skipped_periods: int = 0  # leading periods left out (a transient)
     description: str = ""  # what was done, in words (for the record)
+    warnings: tuple[str, ...] = ()  # what the estimate could not do right
 
 
 def without_hold(est: FrfEstimate, fs: float) -> FrfEstimate:
@@ -199,7 +200,7 @@ def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
                        est.method, est.n_averages, est.period_samples,
                        [(why, lines) for why, lines in screened if lines.size],
                        resolution_hz=est.resolution_hz, description=est.description,
-                       skipped_periods=est.skipped_periods)
+                       skipped_periods=est.skipped_periods, warnings=est.warnings)
 
 
 def _segment_spectra(u: NDArray[np.float64], y: NDArray[np.float64], nperseg: int,
@@ -341,6 +342,7 @@ def _sweep(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
         # full-record ratio ripples from line to line, and merging averages that ripple out
         var = np.column_stack([difference_variance(h[:, j]) for j in range(h.shape[1])])
     coh = np.abs(h) ** 2 / (np.abs(h) ** 2 + var)  # the SNR coherence |H|^2/(|H|^2 + sigma^2)
+    warn = _no_tail(u, fs, hi)
     text = (f"single sweep ({lo:.4g}-{hi:.4g} Hz): full-record ratio Y/U, {fs / u.size:.4g} Hz "
             "lines" + (f" merged in groups of {g}" if g > 1 else "")
             + "; noise from the lines' fourth differences")
@@ -349,7 +351,27 @@ def _sweep(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, fmin: floa
                                      "largest line", f[band & ~strong]),
                                     (f"outside the band the sweep ran through ({lo:.4g}-"
                                      f"{hi:.4g} Hz)", f[strong & ~ok])],
-                       resolution_hz=g * fs / u.size, description=text)
+                       resolution_hz=g * fs / u.size, description=text, warnings=warn)
+
+
+def _no_tail(u: NDArray[np.float64], fs: float, f_end: float) -> tuple[str, ...]:
+    """A warning when a sweep runs to the record's end: the response to its last part (the
+    plant's delay, the decay of its modes there) is cut off. The bias is smooth from line to
+    line, so held-out lines do not show it: a 2 ms delay and a 3.8 kHz mode at the end of a
+    4 kHz sweep gave 58 poles, the mode's damping a fifth of the truth, 14 % off, exit 0;
+    0.1 s of silence after the sweep gave 4 poles and 0.06 %."""
+    x = np.abs(u - np.median(u))
+    big = np.flatnonzero(x > 0.1 * np.max(x))
+    if big.size == 0:
+        return ()
+    tail = (u.size - 1 - int(big[-1])) / fs
+    if tail >= min(0.05, 0.05 * u.size / fs):
+        return ()
+    return (f"the sweep runs to the end of the record ({1e3 * tail:.3g} ms after its last "
+            "cycle): the response to its last part is cut off, a smooth bias near its end "
+            f"({f_end:.4g} Hz) that held-out lines do not reveal; record a tail of silence "
+            "after the sweep (longer than the plant's delay and its modes' decay), or fit "
+            "below the sweep's end (${fmax})",)
 
 
 def sweep_band(u: NDArray[np.float64], fs: float, parts: int = 64) -> tuple[float, float]:

@@ -358,6 +358,37 @@ def resolved_hold(data: object, opts: IdentifyOptions) -> tuple[IdentifyOptions,
         "taken out (${hold} zoh if a DAQ held it for a sample)"]
 
 
+def clipping_warning(y: NDArray[np.float64], unit: str) -> list[str]:
+    """A warning when a record's output sits at its largest or smallest value in many
+    samples: clipped by a sensor's or a DAQ's range (a plant's response reaches an extreme
+    once per peak; a clipped one stays there). The fit then describes the distorted record
+    (an invented pole pair beside a clipped mode, 13.9 % off the truth, had passed unnoticed).
+
+    Parameters
+    ----------
+    y : ndarray
+        The output record.
+    unit : str
+        Its unit, for the message.
+
+    Returns
+    -------
+    list of str
+        One warning, or none: at least 20 samples and 0.2 % of the record at the extremes.
+    """
+    y = np.asarray(y, float)
+    if y.size < 100:
+        return []
+    top, bottom = float(np.max(y)), float(np.min(y))
+    at = int(np.count_nonzero(y == top)) + int(np.count_nonzero(y == bottom))
+    if at < max(20, 0.002 * y.size) or top == bottom:
+        return []
+    return [f"the output sits at its extremes ({bottom:.4g} or {top:.4g} {unit}) in {at} "
+            f"samples ({100 * at / y.size:.2g} % of the record): clipped by a sensor's or "
+            "the DAQ's range? A clipped record is not linear: the model describes the "
+            "distortion too; measure at a lower level or with a wider range"]
+
+
 def _validate(opts: IdentifyOptions) -> None:
     def fin(x: float | None) -> bool:
         return x is None or (isinstance(x, int | float) and math.isfinite(x) and x >= 0)
@@ -733,7 +764,8 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
                          "multi-channel one", where="${validate}")
     val = _lines(validation, opts) if validation is not None else None
     progress("FRF estimate", 1, 1)
-    warnings = _coherence_warning(ln)
+    warnings = [*ln.est.warnings, *_coherence_warning(ln)] + (
+        clipping_warning(data.y, data.output_unit) if isinstance(data, TimeSeries) else [])
     notes = [*data.notes, *hold_notes]
     progress("model fit", 0, 1)
     cands, cand_notes = _all_candidates(ln, val, opts)

@@ -643,8 +643,9 @@ def fit_rational_model(train: FitLines, opts: RationalOptions,
     chosen: _Trial | None
     if opts.order_auto:
         if fit_set.f.size < 16:
-            raise InputError("too few lines for an automatic order choice",
-                             where="${order}")
+            raise InputError(f"{fit_set.f.size} lines are too few for an automatic order "
+                             "choice (at least 16 to fit, as many again held out)",
+                             where="${data}", hint="give the order: ${n_poles} (and ${n_zeros})")
         trials, warnings = _scan(fit_set, val, opts.max_poles or MAX_POLES, opts.progress)
         chosen = _choose(trials)
     else:

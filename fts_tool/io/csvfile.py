@@ -55,6 +55,9 @@ def _decode(raw: bytes, where: str, offset: int = 0) -> str:
 
 _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|[-+]?(inf|nan)",
                      re.IGNORECASE)
+# a row of numbers with decimal commas, fields apart by ';' or a tab (European exports)
+_DECIMAL_COMMA = re.compile(r"^\s*[-+]?\d+,\d+([eE][-+]?\d+)?\s*([;\t]\s*[-+]?\d+(,\d+)?"
+                            r"([eE][-+]?\d+)?\s*)+$")
 MAX_PREAMBLE_LINES = 200  # metadata lines an instrument may write above the header
 
 
@@ -122,8 +125,13 @@ def read_header(path: str | os.PathLike[str]) -> CsvHeader:
     if first is None:
         if len(lines) < 2 or not any(x.strip() for x in lines[1:]):
             raise InputError("expected data rows after the header, found none", where=where)
+        comma = [x for x in lines if _DECIMAL_COMMA.search(x)]
         raise InputError("expected a header row of column names above rows of numbers, found "
-                         f"no numeric row in the first {len(lines)} lines", where=where)
+                         f"no numeric row in the first {len(lines)} lines"
+                         + (f" (rows like {comma[0][:40]!r} have decimal commas: fts reads "
+                            "a point as the decimal mark, and a comma, a semicolon or a tab "
+                            "between columns; export with a decimal point)" if comma else ""),
+                         where=where)
     above = [i for i in range(first) if lines[i].strip() and not lines[i].lstrip()
              .startswith(("#", "%", "//", "!"))]
     if not above:

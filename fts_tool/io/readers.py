@@ -107,6 +107,42 @@ class TimeSeries:
     output_unit: str = "m"
     notes: tuple[str, ...] = field(default=())
 
+    def __post_init__(self) -> None:
+        # built in Python as well as by the readers: the same one-line errors as a file's
+        # (a 2-D input had made identify allocate 18.6 GiB; unequal lengths an IndexError)
+        if isinstance(self.fs, bool) or not isinstance(self.fs, int | float | np.number) \
+                or not math.isfinite(float(self.fs)) or not float(self.fs) > 0:
+            raise InputError(f"expected a sample rate above 0 Hz, found {self.fs!r}",
+                             where="TimeSeries.fs")
+        n = None
+        for name in ("u", "y", "force"):
+            a = getattr(self, name)
+            if a is None:
+                continue
+            try:
+                arr = np.asarray(a, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"expected an array of numbers, found {type(a).__name__}",
+                                 where=f"TimeSeries.{name}") from None
+            if arr.ndim != 1:
+                raise InputError(f"expected a 1-D array (one signal; several inputs or "
+                                 f"outputs are a MultiSeries), found shape {arr.shape}",
+                                 where=f"TimeSeries.{name}")
+            if arr.size < 2:
+                raise InputError(f"expected at least 2 samples, found {arr.size}",
+                                 where=f"TimeSeries.{name}")
+            bad = ~np.isfinite(arr)
+            if np.any(bad):
+                i = int(np.flatnonzero(bad)[0])
+                raise InputError(f"expected finite numbers, found {arr[i]} at sample {i}",
+                                 where=f"TimeSeries.{name}")
+            if n is not None and arr.size != n:
+                raise InputError(f"expected {n} samples like 'u', found {arr.size}",
+                                 where=f"TimeSeries.{name}")
+            n = arr.size
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "fs", float(self.fs))
+
 
 @dataclass(frozen=True)
 class FrfTable:

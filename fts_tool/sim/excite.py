@@ -12,11 +12,13 @@ from ..errors import InputError
 __all__ = ["chirp", "multisine"]
 
 
-def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: float
-          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: float,
+          *, tail_s: float = 0.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Linear sweep from f_start to f_stop (the FTS paper's 10 Hz -> 5 kHz, 1 V).
 
-    u(t) = amplitude sin(2 pi (f_start t + k t^2 / 2)), k = (f_stop - f_start) / duration.
+    u(t) = amplitude sin(2 pi (f_start t + k t^2 / 2)), k = (f_stop - f_start) / duration,
+    then ``tail_s`` of zeros: the record of a sweep needs a tail as long as the plant's
+    delay and its modes' decay, or the response to the sweep's last part is cut off.
 
     Parameters
     ----------
@@ -28,11 +30,13 @@ def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: 
         Sample rate, Hz.
     amplitude : float
         Peak value, in the plant's input units (e.g. V).
+    tail_s : float
+        Silence after the sweep, s (at least 0).
 
     Returns
     -------
     t : ndarray of float
-        Sample times, s (round(duration fs) samples).
+        Sample times, s (round(duration fs) + round(tail_s fs) samples).
     u : ndarray of float
         The sweep.
 
@@ -43,9 +47,14 @@ def chirp(f_start: float, f_stop: float, duration: float, fs: float, amplitude: 
     duration, amplitude or sample rate).
     """
     _check(f_start, f_stop, duration, fs, amplitude)
-    t = np.arange(int(round(duration * fs))) / fs
+    if not (isinstance(tail_s, int | float) and math.isfinite(tail_s) and 0 <= tail_s <= 1e3):
+        raise InputError(f"expected a tail of 0 to 1000 s, found {tail_s!r}", where="${tail_s}")
+    n = int(round(duration * fs))
+    t = np.arange(n + int(round(tail_s * fs))) / fs
     k = (f_stop - f_start) / duration
-    return t, amplitude * np.sin(2 * np.pi * (f_start * t + 0.5 * k * t**2))
+    u = amplitude * np.sin(2 * np.pi * (f_start * t + 0.5 * k * t**2))
+    u[n:] = 0.0
+    return t, u
 
 
 def multisine(f_start: float, f_stop: float, duration: float, fs: float, amplitude: float,

@@ -106,7 +106,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
     s = mark("measure")
     fs = 50e3
     out["true"] = Plant(model=PlantModel(structure="fts3", params=Fts3Params(**EQ19)))
-    t, u = chirp(10, 5000, 2.0, fs, 1.0)
+    t, u = chirp(10, 5000, 2.0, fs, 1.0, tail_s=0.1)
     y, _ = simulate_measurement(plant_model(out["true"]), u, fs, noise=0.005,
                                 noise_relative=True, hysteresis=0.10, seed=0)
     out["sweep"] = csv_text(["t", "u", "y"], np.column_stack([t, u, y]))

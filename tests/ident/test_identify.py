@@ -30,7 +30,7 @@ def plant():
 @pytest.fixture(scope="module")
 def sweep():
     # the FTS paper's sweep: 1 V, linear 10 Hz -> 5 kHz (Sec. IV-A), sampled at 50 kHz
-    return chirp(10, 5000, 2.0, FS, 1.0)
+    return chirp(10, 5000, 2.0, FS, 1.0, tail_s=0.1)
 
 
 def _fit(plant, u, seed, hysteresis=0.0, **kw):

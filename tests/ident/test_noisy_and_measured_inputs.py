@@ -144,3 +144,29 @@ def test_data_that_are_mostly_noise_check_no_model():
     assert not within_noise(1.0, 0.15, 1.01)  # noise only
     assert not within_noise(0.6, 0.15, MAX_CHECKING_FLOOR + 0.01)
     assert not within_noise(0.1, 0.15, 0.05)  # within the limit: nothing to excuse
+
+
+def test_a_clipped_output_is_said(shaker: TimeSeries):
+    from fts_tool.ident.identify import clipping_warning
+
+    assert clipping_warning(shaker.y, "m") == []  # a response reaches its extremes once
+    rail = 0.6 * np.max(np.abs(shaker.y))
+    clipped = np.clip(shaker.y, -rail, rail)
+    (warning,) = clipping_warning(clipped, "m")
+    at = int(np.count_nonzero(np.abs(clipped) == rail))
+    assert f"in {at} samples" in warning and "clipped" in warning
+
+
+def test_a_time_series_built_in_python_is_checked():
+    from fts_tool.errors import InputError
+
+    good = np.sin(np.arange(100.0))
+    for kwargs, expected in [
+        ({"fs": -1.0}, "TimeSeries.fs: expected a sample rate above 0 Hz"),
+        ({"u": np.ones((100, 2))}, "TimeSeries.u: expected a 1-D array"),
+        ({"y": good[:99]}, "TimeSeries.y: expected 100 samples like 'u', found 99"),
+        ({"u": np.r_[good[:50], np.nan, good[51:]]}, "found nan at sample 50"),
+    ]:
+        args = {"fs": 1e3, "u": good, "y": good, **kwargs}
+        with pytest.raises(InputError, match=expected.replace("(", r"\(")):
+            TimeSeries(**args)

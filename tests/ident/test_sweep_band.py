@@ -59,3 +59,15 @@ def test_a_drifting_output_on_a_log_sweep_gives_no_dynamics_below_the_sweep():
     true = 1e-6 * w0**2 / (s**2 + 2 * z * w0 * s + w0**2)
     m = tf.response_hz(f) * np.exp(2j * np.pi * f * model.hold_delay_s)
     assert np.linalg.norm(m - true) / np.linalg.norm(true) < 0.02
+
+
+def test_a_sweep_that_runs_to_the_records_end_is_said_and_one_with_a_tail_is_not():
+    from fts_tool.ident.frf import _no_tail
+    from fts_tool.sim import chirp
+
+    _, u = chirp(20, 4000, 1.0, 10e3, 1.0)
+    (warning,) = _no_tail(u, 10e3, 4000.0)
+    assert "runs to the end of the record" in warning and "${fmax}" in warning
+    t, u = chirp(20, 4000, 1.0, 10e3, 1.0, tail_s=0.1)
+    assert t.size == 11000 and np.all(u[10000:] == 0) and np.any(u[9990:10000] != 0)
+    assert _no_tail(u, 10e3, 4000.0) == ()

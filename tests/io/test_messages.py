@@ -41,3 +41,24 @@ def test_units_taken_by_default_are_said(tmp_path):
                  + "\n".join(f"{10 + i},{-100 - i / 50},{-i / 10}" for i in range(400)))
     notes = read_measurement(f).notes
     assert any(n.startswith("no unit of H named in the file: taken as m/V") for n in notes)
+
+
+def test_decimal_commas_are_named(tmp_path):
+    p = tmp_path / "eu.csv"
+    p.write_text("t;u;y\n" + "\n".join(f"{i / 1e4:.5f};{np.sin(i / 7):.6f};{np.cos(i / 7):.6f}"
+                                       .replace(".", ",") for i in range(100)))
+    r = run_fts("identify", str(p), "-o", str(tmp_path / "p.json"))
+    assert r.code == 2 and one_line_error(r)
+    assert "decimal commas" in r.stderr and "export with a decimal point" in r.stderr
+
+
+def test_too_few_lines_for_the_order_scan_name_the_order_options(tmp_path):
+    f = np.geomspace(10, 1000, 25)
+    h = 1 / (1 + 1j * f / 100)
+    p = tmp_path / "stepped.csv"
+    rows = (f"{a},{b.real},{b.imag}" for a, b in zip(f, h, strict=True))
+    p.write_text("freq_hz,re,im\n" + "\n".join(rows))
+    r = run_fts("identify", str(p), "--model", "rational", "-o", str(tmp_path / "p.json"))
+    assert r.code == 2 and one_line_error(r)
+    assert "too few for an automatic order choice" in r.stderr and "--poles" in r.stderr
+    assert "--order" not in r.stderr  # an option the user never gave

@@ -40,7 +40,7 @@ def _recovered(plant: Any, hysteresis: float) -> Any:
     from ...sim import chirp
 
     fs = 50e3
-    _, u = chirp(10, 5000, 2.0, fs, 1.0)
+    _, u = chirp(10, 5000, 2.0, fs, 1.0, tail_s=0.1)
     y, _ = simulate_plant_measurement(plant, u, fs, noise=0.005, noise_relative=True,
                                       hysteresis=hysteresis, seed=0)
     r = identify(TimeSeries(fs, u, y), IdentifyOptions(model="fts3", fmin=10, fmax=5000))
@@ -56,8 +56,8 @@ def identification_section() -> Section:
     qh = _recovered(plant, 0.10)
     p, ph = q.params, qh.params
     truth = ("the paper's identified f0, ξ, τ, ε are the truth of the simulated sweep (1 V "
-             "chirp 10 Hz–5 kHz, 50 kHz, ZOH, 0.5 % noise): recovering them tests fts's "
-             "identification on a sweep like the paper's, not the paper")
+             "chirp 10 Hz–5 kHz and 0.1 s of silence, 50 kHz, ZOH, 0.5 % noise): recovering "
+             "them tests fts's identification on a sweep like the paper's, not the paper")
     rows = [
         Row("Eq. 19 coefficients from ξ, τ, ε, f0", "323.2, 4.08e8, 4.5e8",
             f"{a1:.1f}, {sci(a0)}, {sci(k)}", "reproduced",
