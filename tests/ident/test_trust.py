@@ -41,8 +41,9 @@ def test_fsm_11_defaults_with_the_unexcited_line(tmp_path: Path):
     """Acceptance 1: the FSM 1->1 100 mV FRF written as freq_hz,re,im up to 3000 Hz, the
     unexcited 3000 Hz line included, with only --model rational --order auto: NRMSE from the
     stored model over the excited lines 5-3000 Hz <= 7 %, the four modes within 0.5 % of the
-    published BLA (Floren 2026), no pole with zeta < 1e-4, no delay; the 3000 Hz line is
-    reported as screened out; the stored NRMSE equals the one recomputed from the file."""
+    published BLA (Floren 2026), no pole with zeta < 1e-4, a delay within two samples; the
+    3000 Hz line is reported as screened out; the stored NRMSE equals the one recomputed
+    from the file."""
     f, h = _fsm_frf("100mV")
     keep = f <= 3000
     f, h = f[keep], h[keep]
@@ -54,11 +55,13 @@ def test_fsm_11_defaults_with_the_unexcited_line(tmp_path: Path):
     assert r.code == 0, r.stderr
     assert "order scan" in r.stderr and "dropped 1 line" in r.stderr
     plant = load_artefact(out, "plant")
-    assert plant.schema_ == "fts.plant/2" and plant.model.zpk is not None
+    assert plant.schema_ == "fts.plant/3" and plant.model.zpk is not None
     excited = (f >= 5) & (f < 3000)
     assert _recomputed_nrmse(plant, f[excited], h[excited]) <= 0.07
     assert [s.freq_hz for s in plant.fit.screened] == [[3000.0]]
-    assert plant.model.delay_s < 1e-7
+    # since issue 23 a delay is weighed against right-half-plane zeros: the mirror's DAQ
+    # (its hold and latency) gives one, within two samples at 6400 Hz
+    assert 0 <= plant.model.delay_s < 2 / 6400
     tf = model_tf(plant.model)
     zeta = -tf.poles.real / np.abs(tf.poles)
     assert np.min(zeta) >= 1e-4
@@ -202,8 +205,11 @@ def test_single_chirp_keeps_only_trusted_lines():
     fk = np.asarray(r1.artefact.frf.freq_hz)
     hi = (fk > 5000) & (fk < 9500)
     assert np.any(hi) and np.min(coh[hi]) > 0.9
-    assert r1.artefact.model.params.zeta == pytest.approx(r2.artefact.model.params.zeta, rel=0.01)
-    assert r1.artefact.model.params.zeta == pytest.approx(0.008, rel=0.05)
+    def zeta(r):  # the default chooses the structure: the mode's damping, either way
+        return min(r.artefact.fit.modes, key=lambda m: abs(m.f_hz - 3215.0)).zeta
+
+    assert zeta(r1) == pytest.approx(zeta(r2), rel=0.01)
+    assert zeta(r1) == pytest.approx(0.008, rel=0.05)
     assert any(s.count > 0 for s in r1.artefact.fit.screened)  # the lines above the sweep
 
 

@@ -244,8 +244,10 @@ ISSUE15 = {"gain": 1e-6, "f0_hz": 2400.0, "zeta": 0.02, "tau_s": 5e-5}
 
 def _frf_only_plant():
     """A 'measured' FRF only: Eq. 8 with the resonance 3 % above Eq. 19's and a 5 us delay,
-    400 lines from 10 Hz to 5 kHz (computed here)."""
-    f = np.geomspace(10.0, 5000.0, 400)
+    2000 lines from 10 Hz to 5 kHz (computed here; 10 Hz apart at the resonance, whose
+    half-power band is 53 Hz: 400 lines had been 51 Hz apart, a resonance tune refuses to
+    certify a loop on since issue 24)."""
+    f = np.geomspace(10.0, 5000.0, 2000)
     w0 = 2 * np.pi * 3215.0 * 1.03
     s = 2j * np.pi * f
     h = 1.1013e-6 * w0**2 / ((1 + 1.5e-4 * s) * (s**2 + 2 * 0.008 * w0 * s + w0**2)) \
