@@ -66,8 +66,15 @@ class BoucWen:
         # increment (a command step, a fast transient) is integrated exactly instead: one
         # explicit update would overshoot and can grow without bound (it had made stable
         # loops "diverge")
-        big = self._too_big(np.asarray(dv))
-        out = self._explicit(np.asarray(h), np.asarray(dv))
+        ha, da = np.asarray(h), np.asarray(dv)
+        if ha.size == 1 and da.size == 1:
+            # one loop sample by sample (the periodic scenario: 100 000 calls): float
+            # arithmetic, the same two updates, ~5x faster than one-element arrays
+            hf, df = float(ha.reshape(-1)[0]), float(da.reshape(-1)[0])
+            one = self._exact(hf, df) if self._too_big(df) else self._explicit(hf, df)
+            return np.full(np.broadcast_shapes(ha.shape, da.shape), one)
+        big = self._too_big(da)
+        out = self._explicit(ha, da)
         if np.any(big):
             out = np.array(out, dtype=float, copy=True)
             hh, dd = np.broadcast_to(h, out.shape), np.broadcast_to(dv, out.shape)
