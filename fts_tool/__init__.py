@@ -32,7 +32,14 @@ if TYPE_CHECKING:
         parse_artefact,
         save_artefact,
     )
-    from .errors import FtsError, InfeasibleError, InputError, SchemaError, SolverError
+    from .errors import (
+        FtsError,
+        InfeasibleError,
+        InputError,
+        InputTypeError,
+        SchemaError,
+        SolverError,
+    )
     from .ident.identify import IdentifyOptions, IdentifyResult, identify
     from .interop import (
         LoopSystems,
@@ -66,6 +73,7 @@ _LAZY = {
     "FtsError": "fts_tool.errors",
     "InfeasibleError": "fts_tool.errors",
     "InputError": "fts_tool.errors",
+    "InputTypeError": "fts_tool.errors",
     "SchemaError": "fts_tool.errors",
     "SolverError": "fts_tool.errors",
     "IdentifyOptions": "fts_tool.ident.identify",
@@ -107,9 +115,9 @@ _LAZY = {
 
 __all__ = ["__version__", "DISTRIBUTION", "Controller", "Mechanism", "Plant", "Report",
           "load_artefact", "parse_artefact", "save_artefact", "FtsError", "InfeasibleError",
-          "InputError", "SchemaError", "SolverError", "IdentifyOptions", "IdentifyResult",
-          "identify", "FrfTable", "TimeSeries", "read_measurement", "Margins", "Tf",
-          "loop_margins", "OptimizeConfig", "load_config", "OptimizeRun", "optimize",
+          "InputError", "InputTypeError", "SchemaError", "SolverError", "IdentifyOptions",
+          "IdentifyResult", "identify", "FrfTable", "TimeSeries", "read_measurement", "Margins",
+          "Tf", "loop_margins", "OptimizeConfig", "load_config", "OptimizeRun", "optimize",
           "controller_tf", "plant_model", "plant_tf", "IffResult", "tune_iff", "PidDesign",
           "tune_pid", "VerifyOptions", "VerifyResult", "Requirements", "load_requirements",
           "check", "repetitive_tf", "RepetitiveOptions", "RepetitiveResult",

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 __all__ = [
     "FtsError",
     "InputError",
+    "InputTypeError",
     "SchemaError",
     "SolverError",
     "InfeasibleError",
@@ -75,6 +76,14 @@ class FtsError(Exception):
 
 class InputError(FtsError, ValueError):
     """Invalid user input: a file, a field, an option or a value out of range."""
+
+
+class InputTypeError(InputError, TypeError):
+    """An argument of the wrong type given from Python (e.g. a path where a Plant is expected).
+
+    It is an :class:`InputError` (exit code 2, one line) and a :class:`TypeError`, so code
+    that catches either catches it.
+    """
 
 
 class SchemaError(InputError):

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from ._args import expect_controller, expect_plant, finite_number, whole_number
 from .errors import InputError
 from .lti import DTf, StateSpace, frequency_grid, zoh_plant
 from .lti.sampled import dtf_state_space, zoh_state_space
@@ -93,15 +94,16 @@ def sampled_plant(plant: Plant, sample_rate_hz: float, *, hold_delay_s: float = 
     Raises
     ------
     InputError
-        No parametric model, a non-positive rate, a hold delay larger than the plant's delay
-        or a negative ``computation_delay_samples``.
+        No parametric model, a non-positive rate, a negative hold delay or one larger than
+        the plant's delay, or a ``computation_delay_samples`` that is not a whole number
+        >= 0.
     """
     import control
 
     model = plant_model(plant)
-    if computation_delay_samples < 0:
-        raise InputError(f"expected a non-negative number of samples, found "
-                         f"{computation_delay_samples}", where="${computation_delay_samples}")
+    computation_delay_samples = whole_number(computation_delay_samples,
+                                             "computation_delay_samples", lo=0, what="samples")
+    hold_delay_s = finite_number(hold_delay_s, "hold_delay_s", minimum=0.0, unit="s")
     rest = model.delay_s - hold_delay_s
     if rest < -1e-12 * max(1.0, hold_delay_s):
         raise InputError(f"expected a hold delay no larger than the plant's delay "
@@ -151,6 +153,7 @@ def controller_blocks(controller: Controller, *, sample_rate_hz: float | None = 
     from .verify.common import VerifyOptions
     from .verify.sampling import resolve_loop
 
+    expect_controller(controller)
     loop = resolve_loop(controller, VerifyOptions(sample_rate_hz=sample_rate_hz))
     return {k: _block_ss(b) for k, b in loop.blocks.items()}
 
@@ -218,6 +221,8 @@ def loop_systems(plant: Plant, controller: Controller, *, sample_rate_hz: float 
     from .verify.common import VerifyOptions
     from .verify.sampling import resolve_loop
 
+    expect_plant(plant)
+    expect_controller(controller)
     loop = resolve_loop(controller, VerifyOptions(
         sample_rate_hz=sample_rate_hz, computation_delay_samples=computation_delay_samples,
         hold_delay_s=hold_delay_s))
@@ -260,10 +265,11 @@ def frf_frd(plant: Plant) -> control.FrequencyResponseData:
     Raises
     ------
     InputError
-        The plant has no measured FRF.
+        The plant has no measured FRF, or is not a Plant.
     """
     import control
 
+    expect_plant(plant)
     if plant.frf is None:
         raise InputError("expected a measured 'frf' in the plant, found none", where="${plant}")
     f = np.asarray(plant.frf.freq_hz, float)

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ._args import expect_controller, expect_plant
 from .errors import InputError
 from .lti import (
     ForceLoopPlant,
@@ -67,7 +68,10 @@ def one_channel(plant: Plant, where: str = "${plant}") -> None:
     InputError
         ``plant`` has channels (multi-input identification): the message lists them and
         asks for one by ``${channel}``.
+    InputTypeError
+        ``plant`` is not a Plant (e.g. a path: load it first).
     """
+    expect_plant(plant)
     if plant.model is None and plant.channels:
         names = ", ".join(f"{c.output},{c.input}" for c in plant.channels[:9])
         raise InputError(f"the plant has {len(plant.channels)} channels ({names}"
@@ -149,7 +153,13 @@ def controller_tf(controller: Controller) -> control.TransferFunction:
     -------
     control.TransferFunction
         Continuous-time C(s), plant input units per plant output unit (e.g. V/m).
+
+    Raises
+    ------
+    InputTypeError
+        ``controller`` is not a Controller (e.g. a path or a Plant).
     """
+    expect_controller(controller)
     return feedback_model(controller).to_control()
 
 
@@ -177,6 +187,7 @@ def force_loop_plant(plant: Plant) -> ForceLoopPlant:
 def repetitive_filters(controller: Controller) -> RepetitiveFilters:
     """The plug-in repetitive controller of a controller artefact as
     :class:`fts_tool.lti.RepetitiveFilters` (an error if it has none)."""
+    expect_controller(controller)
     rc = controller.repetitive
     if rc is None or controller.discrete is None:
         raise InputError("expected a repetitive controller ('repetitive') and discrete blocks",

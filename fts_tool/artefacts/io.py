@@ -99,8 +99,13 @@ def parse_artefact(data: Any, kind: str | None = None, *, where: str = "artefact
         The ``schema`` tag is missing, malformed, of another or unknown kind, or of a version
         this fts cannot read.
     InputError
-        ``data`` is not an object, or a field fails validation (the message names the field).
+        ``data`` is not an object, a field fails validation (the message names the field),
+        or ``kind`` is not a known kind.
     """
+    if kind is not None and kind not in SCHEMAS:
+        # the caller's argument, not the file, is wrong: say so before reading the file
+        raise InputError(f"unknown artefact kind {kind!r}; expected one of: "
+                         f"{', '.join(SCHEMAS)}", where="kind")
     if not isinstance(data, dict):
         raise InputError(f"expected a JSON object, found {type(data).__name__}", where=where)
     tag = data.get("schema")

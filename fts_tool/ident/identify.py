@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from .._args import checked_fields, expect_instance
 from ..artefacts import (
     Estimator,
     FitReport,
@@ -33,7 +34,7 @@ from ..artefacts import (
     StructureRow,
     ZpkData,
 )
-from ..errors import InputError, render_names
+from ..errors import InputError, InputTypeError, render_names
 from ..io import FrfMatrix, FrfTable, MultiSeries, TimeSeries
 from ..io.readers import MAX_VALUE
 from ..notices import records_warnings
@@ -747,8 +748,16 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
     ------
     InputError
         Invalid options, data that cannot be estimated or fitted (one line naming why).
+    InputTypeError
+        ``data`` or ``options`` of the wrong type (also a ``TypeError``).
     """
-    opts = options or IdentifyOptions()
+    if not isinstance(data, TimeSeries | FrfTable | MultiSeries | FrfMatrix):
+        raise InputTypeError(f"expected a TimeSeries, FrfTable, MultiSeries or FrfMatrix, "
+                             f"found {type(data).__name__}", where="${data}",
+                             hint="read one with fts_tool.read_measurement(path)")
+    if options is not None:
+        expect_instance(options, IdentifyOptions, "options")
+    opts = checked_fields(options or IdentifyOptions())
     _validate(opts)
     opts, hold_notes = resolved_hold(data, opts)
     if isinstance(data, MultiSeries | FrfMatrix):

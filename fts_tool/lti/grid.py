@@ -7,6 +7,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._args import whole_number
 from ..errors import InputError
 from ..units import hz_to_rad_s
 from .tf import Tf, trim
@@ -43,11 +44,14 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
     Raises
     ------
     InputError
-        The band is empty or not positive.
+        The band is empty or not positive, fewer than 2 log-spaced points, or a negative
+        ``per_mode``.
     """
     if not (f_min_hz > 0 and f_max_hz > f_min_hz):
         raise InputError(f"expected 0 < f_min < f_max, found {f_min_hz} and {f_max_hz} Hz",
                          where="frequency grid")
+    n = whole_number(n, "n", lo=2, what="grid points")
+    per_mode = whole_number(per_mode, "per_mode", lo=0, what="points per mode")
     parts = [hz_to_rad_s(np.geomspace(f_min_hz, f_max_hz, n))]
     for item in systems or []:
         roots = item.poles if isinstance(item, Tf) else np.roots(trim(item))

@@ -144,20 +144,34 @@ def _interp_root(x0: float, x1: float, y0: float, y1: float) -> float:
     return float(np.exp(np.log(x0) + t * (np.log(x1) - np.log(x0))))
 
 
+def _grid(omega: ArrayLike) -> NDArray[np.float64]:
+    """``omega`` as floats, checked: 1-D, at least two points, positive and increasing."""
+    w = np.asarray(omega, dtype=float)
+    if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0) or w[0] <= 0:
+        raise InputError("expected an increasing grid of positive frequencies",
+                         where="omega")
+    return w
+
+
+def _on_grid(fn: LoopFn | None, values: LoopFn | ArrayLike, w: NDArray[np.float64],
+             name: str) -> NDArray[np.complex128]:
+    """The response on the grid (``fn(w)`` or the values given), checked: one finite value
+    per frequency."""
+    v = fn(w) if fn is not None else np.asarray(values, dtype=complex)
+    if v.shape != w.shape:
+        raise InputError(f"expected {name} of shape {w.shape}, found {v.shape}", where=name)
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"{name} response is not finite on the grid", where=name)
+    return v
+
+
 class _Loop:
     """L on the grid, and L at any frequency: exact (function) or interpolated (FRF)."""
 
     def __init__(self, loop: LoopFn | ArrayLike, omega: ArrayLike):
-        w = np.asarray(omega, dtype=float)
-        if w.ndim != 1 or w.size < 2 or np.any(np.diff(w) <= 0) or w[0] <= 0:
-            raise InputError("expected an increasing grid of positive frequencies",
-                             where="omega")
+        w = _grid(omega)
         self.fn: LoopFn | None = loop if callable(loop) else None
-        L = self.fn(w) if self.fn is not None else np.asarray(loop, dtype=complex)
-        if L.shape != w.shape:
-            raise InputError(f"expected L of shape {w.shape}, found {L.shape}", where="loop")
-        if not np.all(np.isfinite(L)):
-            raise InputError("loop response is not finite on the grid", where="loop")
+        L = _on_grid(self.fn, loop, w, "loop")
         self.w, self.L = w, L
         self.logmag = np.log(np.maximum(np.abs(L), 1e-300))
         self.phase = np.unwrap(np.angle(L))
@@ -334,10 +348,19 @@ def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3
     -------
     float
         The bandwidth in Hz (``inf`` when |T| stays above the level on the grid).
+
+    Raises
+    ------
+    InputError
+        ``omega`` is not an increasing grid of positive frequencies, the values are not one
+        finite number per frequency, or ``drop_db`` is not negative.
     """
-    w = np.asarray(omega, dtype=float)
+    if not (isinstance(drop_db, int | float) and drop_db < 0):
+        raise InputError(f"expected a negative level in dB (MATLAB's -3), found {drop_db!r}",
+                         where="drop_db")
+    w = _grid(omega)
     fn = T if callable(T) else None
-    values = fn(w) if fn is not None else np.asarray(T, dtype=complex)
+    values = _on_grid(fn, T, w, "T")
     db = 20 * np.log10(np.abs(values))
     dc = 20 * np.log10(abs(fn(np.array([w[0] * 1e-6]))[0])) if fn is not None else db[0]
     level = dc + drop_db

@@ -10,6 +10,7 @@ Series and parallel connections keep the product form when both operands have it
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -170,6 +171,30 @@ def _conj_sorted(roots: ArrayLike) -> CArray:
     return r[np.lexsort((r.imag, r.real))] if r.size else r
 
 
+def _coefficients(p: ArrayLike, name: str) -> Array:
+    """Polynomial coefficients checked: at least one, every one a finite real number."""
+    try:
+        a = np.atleast_1d(np.asarray(p, dtype=float))
+    except (TypeError, ValueError):
+        raise InputError(f"expected real coefficients, found {p!r}"[:200],
+                         where=f"transfer function: {name}") from None
+    if a.ndim != 1 or a.size == 0 or not np.all(np.isfinite(a)):
+        what = ("no coefficients" if a.size == 0 else f"shape {a.shape}" if a.ndim != 1
+                else "a NaN or infinite coefficient")
+        raise InputError(f"expected a 1-D array of finite coefficients, found {what}",
+                         where=f"transfer function: {name}")
+    return trim(a)
+
+
+def _delay(delay_s: float) -> float:
+    """A delay checked: finite and >= 0 (a negative delay would be a prediction)."""
+    t = float(delay_s)
+    if not (math.isfinite(t) and t >= 0):
+        raise InputError(f"expected a finite delay >= 0 s, found {t:g} s",
+                         where="transfer function: delay_s")
+    return t
+
+
 class Tf:
     """G(s) = N(s)/D(s) exp(-s T), or k prod(s - z_i)/prod(s - p_i) exp(-s T).
 
@@ -184,7 +209,7 @@ class Tf:
     __slots__ = ("_num", "_den", "_z", "_p", "_k", "_form", "delay_s")
 
     def __init__(self, num: ArrayLike, den: ArrayLike, delay_s: float = 0.0):
-        n, d = trim(num), trim(den)
+        n, d = _coefficients(num, "num"), _coefficients(den, "den")
         if d.size == 1 and d[0] == 0.0:
             raise InputError("expected a non-zero denominator, found 0", where="transfer function")
         self._num: Array | None = n
@@ -193,7 +218,7 @@ class Tf:
         self._p: CArray | None = None
         self._k: float | None = None
         self._form = "poly"
-        self.delay_s = float(delay_s)
+        self.delay_s = _delay(delay_s)
 
     @classmethod
     def from_zpk(cls, zeros: ArrayLike, poles: ArrayLike, gain: float,
@@ -205,7 +230,7 @@ class Tf:
         self._k = float(gain)
         self._num = self._den = None
         self._form = "zpk"
-        self.delay_s = float(delay_s)
+        self.delay_s = _delay(delay_s)
         return self
 
     @classmethod

@@ -24,6 +24,7 @@ from typing import Literal, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from .._args import expect_instance, finite_number
 from ..artefacts import (
     Controller,
     IffClassical,
@@ -37,7 +38,7 @@ from ..artefacts import (
     TrackingDesign,
     TransferFunctionData,
 )
-from ..errors import InfeasibleError, InputError
+from ..errors import InfeasibleError, InputError, InputTypeError
 from ..lti import (
     METHODS,
     DTf,
@@ -425,6 +426,17 @@ def tune_iff(
         The damping is not reachable, the damping loop is unstable, or no tracking gain
         meets the margins.
     """
+    expect_instance(plant, Plant, "plant")
+    damping, phase_margin_deg, gain_margin_db, sample_rate_hz = (
+        finite_number(v, name) for v, name in ((damping, "damping"),
+                                               (phase_margin_deg, "phase_margin_deg"),
+                                               (gain_margin_db, "gain_margin_db"),
+                                               (sample_rate_hz, "sample_rate_hz")))
+    beta = None if beta is None else finite_number(beta, "beta")
+    integral_gain = None if integral_gain is None else finite_number(integral_gain,
+                                                                     "integral_gain")
+    if not isinstance(classical, bool | np.bool_):
+        raise InputTypeError(f"expected True/False, found {classical!r}", where="${classical}")
     _validate(damping, phase_margin_deg, gain_margin_db, sample_rate_hz, discretization)
     if integral_gain is not None and not (math.isfinite(integral_gain) and integral_gain > 0):
         raise InputError(f"expected a positive, finite integral gain K_t1, found "

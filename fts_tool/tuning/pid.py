@@ -17,6 +17,7 @@ from typing import Any, Literal, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from .._args import checked_fields, expect_instance, expect_instances
 from ..artefacts import (
     Controller,
     DesignRecord,
@@ -332,7 +333,8 @@ def tune_pid(plant: Plant | Sequence[Plant], options: PidOptions | None = None,
     Raises
     ------
     InputError
-        A bad option or plant.
+        A bad option or plant (:class:`~fts_tool.errors.InputTypeError`, also a
+        ``TypeError``, for an argument of the wrong type, e.g. a path for ``plant``).
     InfeasibleError
         The specs cannot be met (the message names the spec, the plant and the frequency).
     """
@@ -340,10 +342,10 @@ def tune_pid(plant: Plant | Sequence[Plant], options: PidOptions | None = None,
     unknown = sorted(set(kwargs) - known)
     if unknown:
         raise InputError(f"unknown option {unknown[0]!r}", where="tune_pid")
-    opts = replace(options or PidOptions(), **kwargs)
-    plants = [plant] if isinstance(plant, Plant) else list(plant)
-    if not plants:
-        raise InputError("expected at least one plant, found none", where="${plant}")
+    if options is not None:
+        expect_instance(options, PidOptions, "options")
+    opts = checked_fields(replace(options or PidOptions(), **kwargs))
+    plants = expect_instances(plant, Plant, "plant")
     opts = _from_plant(opts, plants[0])
     _validate(opts, len(plants))
     return _synthesise(plants, opts)

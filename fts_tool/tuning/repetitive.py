@@ -42,6 +42,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from .._args import checked_fields, expect_controller, expect_instance, expect_instances
 from ..artefacts import Controller, Plant, RepetitiveCheck, RepetitiveDesign
 from ..errors import InfeasibleError, InputError
 from ..lti import (
@@ -527,11 +528,13 @@ def design_repetitive(controller: Controller, plant: Plant | Sequence[Plant],
         raise InputError(f"unknown option {unknown[0]!r}", where="design_repetitive")
     if options is None and "repetitive_hz" not in kwargs:
         raise InputError("expected the revolution frequency", where="${repetitive_hz}")
-    o = replace(options, **kwargs) if options is not None else RepetitiveOptions(**kwargs)
+    expect_controller(controller)
+    if options is not None:
+        expect_instance(options, RepetitiveOptions, "options")
+    o = checked_fields(replace(options, **kwargs) if options is not None
+                       else RepetitiveOptions(**kwargs))
     _check_options(o)
-    plants = [plant] if isinstance(plant, Plant) else list(plant)
-    if not plants:
-        raise InputError("expected at least one plant, found none", where="${plant}")
+    plants = expect_instances(plant, Plant, "plant")
     labels = [o.plant_labels[i] if o.plant_labels and i < len(o.plant_labels)
               else f"plant {i + 1}" for i in range(len(plants))]
     fs = _loop_blocks(controller)[0]

@@ -89,6 +89,20 @@ class Requirements:
     scenarios: dict[str, dict[str, float]] = field(default_factory=dict)
     source: str = "none"
 
+    def __post_init__(self) -> None:
+        # built in Python, the limits obey the same bounds as from a file: a gain margin of
+        # 0.5 or -1 had passed here and met a math domain error in the check
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("scenarios", "source") or value is None:
+                continue
+            checked = _value(f.name, value, "${requirements}: " + f.name)
+            if checked is not value:
+                object.__setattr__(self, f.name, checked)
+        if self.scenarios:
+            object.__setattr__(self, "scenarios",
+                               _scenario_tables(self.scenarios, "${requirements}"))
+
     def merged(self, **overrides: Any) -> Requirements:
         """These requirements with the non-None ``overrides`` (e.g. command-line options)."""
         given = {k: v for k, v in overrides.items() if v is not None}

@@ -16,6 +16,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from .._args import checked_fields, expect_instance, expect_instances
 from ..artefacts import (
     Controller,
     PidSpecs,
@@ -131,11 +132,15 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
     InputError
         No plant, a source list of another length, invalid options, units of the plant
         and the controller that do not match, or the periodic scenario with an IFF
-        controller.
+        controller; an argument of the wrong type (e.g. a path for ``plant``) is an
+        :class:`~fts_tool.errors.InputTypeError`, also a ``TypeError``.
     """
-    plants = [plant] if isinstance(plant, Plant) else list(plant)
-    if not plants:
-        raise InputError("expected at least one plant, found none", where="${plant}")
+    plants = expect_instances(plant, Plant, "plant")
+    expect_instance(controller, Controller, "controller")
+    if requirements is not None:
+        expect_instance(requirements, Requirements, "requirements")
+    if options is not None:
+        expect_instance(options, VerifyOptions, "options")
     sources: list[PathLike | None] = (
         [None] * len(plants) if plant_source is None
         else [plant_source] if isinstance(plant_source, str | os.PathLike)
@@ -143,7 +148,7 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
     if len(sources) != len(plants):
         raise InputError(f"expected one source per plant, found {len(sources)} for "
                          f"{len(plants)} plants", where="${plant}")
-    opts = options or VerifyOptions()
+    opts = checked_fields(options or VerifyOptions())
     validate_options(opts)
     if controller.strategy == "iff" and PERIODIC in opts.scenarios:
         raise InputError("the periodic scenario runs the feedback loop (PID, DOB, feedforward "
