@@ -29,7 +29,22 @@ _TOKEN = re.compile(r"\$\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
 def render_names(text: str, names: Mapping[str, str] | None = None) -> str:
-    """Replace every ``${name}`` in ``text`` by ``names[name]`` (default: the bare name)."""
+    """Replace every ``${name}`` in ``text`` by ``names[name]`` (default: the bare name).
+
+    Parameters
+    ----------
+    text : str
+        A message that may hold tokens ``${name}`` (``name`` a Python identifier).
+    names : Mapping of str to str, optional
+        Replacement of each token name (the CLI maps a parameter to its flag and a subject to
+        the file the user gave). A token not in it, or every token when None, renders as its
+        bare name (``${crossover_hz}`` -> ``crossover_hz``).
+
+    Returns
+    -------
+    str
+        ``text`` with every token substituted; the rest (whitespace included) is unchanged.
+    """
     table = names or {}
     return _TOKEN.sub(lambda m: table.get(m.group(1), m.group(1)), text)
 

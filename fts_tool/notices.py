@@ -30,7 +30,23 @@ _QUIET_CATEGORIES = (DeprecationWarning, PendingDeprecationWarning, FutureWarnin
 
 
 def warning_texts(caught: list[warnings.WarningMessage]) -> list[str]:
-    """The captured warnings worth telling the user, one text each, in order, no repeats."""
+    """The captured warnings worth telling the user, one text each, in order, no repeats.
+
+    Dropped: deprecation, pending-deprecation, future, import and resource warnings, and
+    runtime warnings of numerical noise (overflow, underflow, invalid value, divide by zero,
+    "Mean of empty slice", "Degrees of freedom <= 0", "... encountered in ...").
+
+    Parameters
+    ----------
+    caught : list of warnings.WarningMessage
+        The warnings recorded by ``warnings.catch_warnings(record=True)``, in the order raised.
+
+    Returns
+    -------
+    list of str
+        One text per distinct kept warning, its message with whitespace runs collapsed to one
+        blank, followed by its category in parentheses, e.g. ``"... (UserWarning)"``.
+    """
     out: list[str] = []
     for w in caught:
         if issubclass(w.category, _QUIET_CATEGORIES):
@@ -65,7 +81,25 @@ def _attach(result: Any, texts: list[str]) -> Any:
 
 def records_warnings(fn: F) -> F:
     """Run ``fn`` recording Python warnings; append those worth saying to the artefact of the
-    result it returns (see the module docstring)."""
+    result it returns (see the module docstring).
+
+    A decorator. Inside the wrapper every warning is recorded (filter ``"default"``), so none
+    reaches the caller's filters or is shown. The texts of :func:`warning_texts` not yet in
+    the list are appended to ``result.artefact.fit.warnings`` (a plant) or else to
+    ``result.artefact.warnings``, through ``model_copy`` and ``dataclasses.replace`` (new objects;
+    the result must be a dataclass with an ``artefact`` field). A result without an
+    ``artefact`` or with no such list is returned unchanged.
+
+    Parameters
+    ----------
+    fn : callable
+        The function to wrap, returning a dataclass with a pydantic ``artefact`` field.
+
+    Returns
+    -------
+    callable
+        The wrapper, with ``fn``'s name, docstring and signature (``functools.wraps``).
+    """
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:

@@ -17,6 +17,21 @@ Progress = Callable[[str, int, int], None]
 
 def chunks(n: int, size: int) -> Iterator[slice]:
     """Consecutive slices of at most ``size`` items covering ``range(n)``: a vectorised
-    batch cut into pieces so that its progress can be reported between them."""
+    batch cut into pieces so that its progress can be reported between them.
+
+    Parameters
+    ----------
+    n : int
+        Number of items; no slice is yielded when ``n <= 0``.
+    size : int
+        Largest number of items per slice; must be >= 1 (with 0 the ``n`` slices are all
+        empty; a negative size gives negative stops, e.g. ``slice(0, -1)``).
+
+    Yields
+    ------
+    slice
+        ``slice(start, min(start + size, n))`` for ``start = 0, size, 2 size, ...``; the last
+        one may be shorter.
+    """
     for start in range(0, n, max(size, 1)):
         yield slice(start, min(start + size, n))

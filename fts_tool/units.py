@@ -79,7 +79,33 @@ _KINDS = {"m": "a length", "V": "a voltage", "A": "a current", "N": "a force",
 def parse_unit(unit: str, *, where: str = "unit", like: str | tuple[str, ...] | None = None
                ) -> str:
     """Return the canonical spelling of ``unit`` or raise :class:`InputError` listing known
-    ones: only those of ``like``'s dimension(s) when given ("m" -> m, mm, um, nm)."""
+    ones: only those of ``like``'s dimension(s) when given ("m" -> m, mm, um, nm).
+
+    Surrounding blanks are stripped and aliases are resolved ("µm", "micron" -> "um",
+    "hz" -> "Hz", "Nm" -> "N*m", "cnt" -> "counts"); the result is a key of :data:`UNITS`.
+
+    Parameters
+    ----------
+    unit : str
+        The unit as written by the user, e.g. ``"um"``, ``"µm"``, ``"kHz"``.
+    where : str, optional
+        Location put in front of the error message (the field or option the unit came from).
+    like : str or tuple of str, optional
+        Unit(s) whose SI dimension(s) ``unit`` must have: ``"m"`` accepts m, mm, um, nm;
+        ``SIGNAL_UNITS`` accepts any signal unit. Aliases are accepted here too. None (default)
+        accepts every known unit.
+
+    Returns
+    -------
+    str
+        The canonical unit name, a key of :data:`UNITS` (e.g. ``"um"`` for ``" µm "``).
+
+    Raises
+    ------
+    InputError
+        ``unit`` is not a known unit or alias, or it is known but its SI unit is not one of
+        those of ``like``; the message lists the admissible units.
+    """
     name = unit.strip()
     name = _ALIASES.get(name, name)
     wanted = None if like is None else {UNITS[_ALIASES.get(u, u)][0] for u in
@@ -103,22 +129,100 @@ SIGNAL_UNITS = ("m", "V", "A", "N", "rad", "W", "K", "Pa", "m/s", "m/s^2", "rad/
 
 
 def si_unit(unit: str) -> str:
-    """The SI unit a unit converts to ("um" -> "m")."""
+    """The SI unit a unit converts to ("um" -> "m").
+
+    Parameters
+    ----------
+    unit : str
+        A known unit or alias (see :func:`parse_unit`).
+
+    Returns
+    -------
+    str
+        Its SI unit, e.g. ``"m"`` for ``"um"``, ``"Hz"`` for ``"kHz"``.
+
+    Raises
+    ------
+    InputError
+        ``unit`` is unknown (raised by :func:`parse_unit`).
+    """
     return UNITS[parse_unit(unit)][0]
 
 
 def to_si(value: float, unit: str) -> float:
-    """Convert ``value`` given in ``unit`` to SI."""
+    """Convert ``value`` given in ``unit`` to SI.
+
+    Parameters
+    ----------
+    value : float
+        The value in ``unit`` (a numpy array also works: the conversion is one product).
+    unit : str
+        A known unit or alias (see :func:`parse_unit`), e.g. ``"um"``.
+
+    Returns
+    -------
+    float
+        ``value`` in the SI unit of ``unit`` (``to_si(5, "um")`` is 5e-6, m).
+
+    Raises
+    ------
+    InputError
+        ``unit`` is unknown (raised by :func:`parse_unit`).
+    """
     return value * UNITS[parse_unit(unit)][1]
 
 
 def from_si(value: float, unit: str) -> float:
-    """Convert an SI ``value`` to ``unit``."""
+    """Convert an SI ``value`` to ``unit``.
+
+    Parameters
+    ----------
+    value : float
+        The value in the SI unit of ``unit`` (a numpy array also works).
+    unit : str
+        The target unit, a known unit or alias (see :func:`parse_unit`), e.g. ``"um"``.
+
+    Returns
+    -------
+    float
+        ``value`` expressed in ``unit`` (``from_si(5e-6, "um")`` is 5.0).
+
+    Raises
+    ------
+    InputError
+        ``unit`` is unknown (raised by :func:`parse_unit`).
+    """
     return value / UNITS[parse_unit(unit)][1]
 
 
 def parse_quantity(text: str, *, default_unit: str, where: str = "value") -> float:
-    """Parse "0.01mm", "5 um" or "3.2" (in ``default_unit``) into an SI float."""
+    """Parse "0.01mm", "5 um" or "3.2" (in ``default_unit``) into an SI float.
+
+    The unit is the trailing run of characters after the last digit or ``.``, so a unit
+    that ends in a digit ("m/s^2", "m/s2") cannot be written after the number; a bare number
+    is read in ``default_unit``.
+
+    Parameters
+    ----------
+    text : str
+        A number optionally followed by a unit, with or without a blank between them.
+    default_unit : str
+        Unit of a bare number; a written unit must have the same SI dimension (it is passed as
+        ``like`` to :func:`parse_unit`).
+    where : str, optional
+        Location put in front of an error message (the field or option being parsed).
+
+    Returns
+    -------
+    float
+        The value in the SI unit of ``default_unit`` (``"5 um"`` -> 5e-6, m).
+
+    Raises
+    ------
+    InputError
+        The text before the unit is not a number, or the unit is unknown or of another
+        dimension than ``default_unit``.
+    """
     s = text.strip()
     i = len(s)
     while i > 0 and not (s[i - 1].isdigit() or s[i - 1] == "."):
@@ -133,7 +237,28 @@ def parse_quantity(text: str, *, default_unit: str, where: str = "value") -> flo
 
 
 def parse_level(text: str, *, where: str = "value") -> tuple[float, bool]:
-    """A non-negative level "0.5%" (relative: 0.005, True) or "2e-9" (absolute, False)."""
+    """A non-negative level "0.5%" (relative: 0.005, True) or "2e-9" (absolute, False).
+
+    Parameters
+    ----------
+    text : str
+        A number, or a number followed directly by ``%`` (a percentage, divided by 100).
+        No unit is read: an absolute level is taken as already in SI.
+    where : str, optional
+        Location put in front of an error message (the field or option being parsed).
+
+    Returns
+    -------
+    value : float
+        The level: a fraction when relative (``"0.5%"`` -> 0.005), else the number as given.
+    relative : bool
+        True when ``text`` ended in ``%``.
+
+    Raises
+    ------
+    InputError
+        ``text`` is not a number or a percentage, or the level is negative, NaN or infinite.
+    """
     s = text.strip()
     relative = s.endswith("%")
     try:
