@@ -104,6 +104,40 @@ def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
     (said in ``notes``, naming the parameter ``option`` that gives it, when one does).
 
     Raises when the given unit and the name's unit have different SI dimensions or scale.
+
+    Parameters
+    ----------
+    ref : ColumnRef
+        The column, with the unit its name declares (``ref.unit``, None when none).
+    given : str or None
+        The unit given explicitly by the caller (e.g. the ``input_unit`` parameter); None when
+        none was given.
+    default : str
+        Unit assumed when neither ``given`` nor the name says one (``"V"`` for an input,
+        ``"m"`` for an output, ``"N"`` for a force, ``"s"`` for time).
+    where : str
+        Location put in front of an error message (the option, or the file).
+    notes : list of str
+        Appended to, in place: a note when the unit was taken from the column's name, and one
+        when the default was assumed and ``option`` is not None.
+    option : str, optional
+        Name of the parameter that sets this unit, cited as ``${option}`` in the note on an
+        assumed default; None (default) adds no such note.
+
+    Returns
+    -------
+    str
+        The canonical unit name (a key of :data:`fts_tool.units.UNITS`): the name's unit when it
+        declares one, else ``given``, else ``default``. The name's unit, and the default, are not
+        checked for dimension here; a ``given`` unit must be a signal unit
+        (:data:`fts_tool.units.SIGNAL_UNITS`), or a time unit when ``default`` is ``"s"``.
+
+    Raises
+    ------
+    InputError
+        The name declares a unit and a different one is given (``"mm"`` for a ``y_um`` column;
+        compared by canonical spelling, so ``"µm"`` for ``y_um`` passes), or the given unit is
+        unknown or not of the admissible dimension.
     """
     if ref.unit is not None:
         if given is not None and parse_unit(given, where=where, like=SIGNAL_UNITS) != ref.unit:

@@ -92,7 +92,22 @@ def _name_unit(name: str) -> tuple[str, str | None]:
 def is_frf_header(names: list[str]) -> bool:
     """The columns are a measured FRF's: a frequency column and either a response (re/im
     or magnitude/phase) or no input and output signal columns (then the FRF reader says
-    what is missing)."""
+    what is missing).
+
+    Parameters
+    ----------
+    names : list of str
+        A CSV header's column names.
+
+    Returns
+    -------
+    bool
+        True when a column's base name is a frequency (``f``, ``freq_hz``, ``Frequency (Hz)``,
+        ``w``/``omega``) and either :func:`frf_layout` finds the response columns or no column
+        looks like a time series' ``t``/``time``/``u``/``y`` (possibly numbered or with a
+        suffix). False without a frequency column. A layout error (e.g. a frequency column in
+        V) is not raised here: it only makes the answer depend on the signal columns.
+    """
     bases = [_name_unit(n)[0] for n in names]
     has_freq = any(_FREQ.match(b) or _OMEGA.match(b) for b in bases)
     if not has_freq:
@@ -191,10 +206,32 @@ def _pick(names: list[str], pattern: re.Pattern[str]) -> int | None:
 def frf_layout(names: list[str], where: str) -> FrfLayout:
     """The FRF columns among ``names`` (see the module docstring).
 
+    The frequency column is the first whose base name is a frequency; the response is the
+    first re/im pair if there is one, else the first magnitude/phase pair; coherence and
+    standard deviation are the first matching columns, when present.
+
+    Parameters
+    ----------
+    names : list of str
+        A CSV header's column names, units in the names as written (``f [Hz]``, ``mag_db``).
+    where : str
+        Location put in front of an error message (the file).
+
+    Returns
+    -------
+    FrfLayout
+        Column indices into ``names`` and how to read them: the factor from the frequency
+        column's unit to Hz, ``"reim"`` or ``"magphase"``, the magnitude's and phase's units
+        when their names say them (None: decided from the values), the (output, input) units of
+        a ratio unit such as ``um/V`` on the magnitude or real part, and the names.
+
     Raises
     ------
     InputError
-        No frequency column, or no response columns beside it (naming what was found).
+        No frequency column, or no response columns beside it (naming what was found); a
+        frequency column whose unit is not Hz, kHz, MHz or rad/s (a ``w``/``omega`` column
+        not in rad/s); a magnitude/phase layout whose phase column names a unit other than
+        deg or rad.
     """
     freq, scale = None, None
     for i, n in enumerate(names):
@@ -283,7 +320,48 @@ def frf_from_columns(layout: FrfLayout, cols: dict[int, NDArray[np.float64]], wh
                                 NDArray[np.float64] | None, NDArray[np.float64] | None,
                                 str, str, list[str]]:
     """(freq_hz, H in SI, coherence, sigma in SI, input unit, output unit, notes) from the
-    columns of ``layout`` (values by column index)."""
+    columns of ``layout`` (values by column index).
+
+    A magnitude whose unit is not known from the names is read in dB when it has a negative
+    value, else as linear; such a phase is read in degrees when it exceeds 2 pi + 0.1 in
+    magnitude. A coherence column whose largest value is in (1, 100] is read in percent.
+
+    Parameters
+    ----------
+    layout : FrfLayout
+        The columns' roles and units, from :func:`frf_layout`.
+    cols : dict of int to ndarray
+        The values of (at least) the columns the layout uses, keyed by column index; each 1-D
+        of the same length n (one entry per frequency line).
+    where : str
+        Location put in front of an error message (the file).
+    input_unit, output_unit : str, optional
+        Units of H's input and output as given by the caller; they must agree with a ratio
+        unit named in the response's columns. None: the ratio unit if named, else V and m
+        (with a note).
+
+    Returns
+    -------
+    freq_hz : ndarray, shape (n,)
+        Frequencies, Hz.
+    h : ndarray of complex, shape (n,)
+        The response in SI units (output SI unit per input SI unit).
+    coherence : ndarray, shape (n,), or None
+        Coherence as a fraction (not checked to lie in [0, 1] here); None without the column.
+    sigma : ndarray, shape (n,), or None
+        Standard deviation of H, converted by the same factor as H; None without the column.
+    input_unit, output_unit : str
+        SI units of H's input and output (e.g. ``"V"``, ``"m"``).
+    notes : list of str
+        What was assumed or converted (frequency unit, magnitude or phase reading, H's units).
+
+    Raises
+    ------
+    InputError
+        A linear magnitude with a negative value; a phase without a unit whose values (all
+        within 2 pi + 0.1) could be degrees or radians; a given unit that is unknown or
+        contradicts the ratio unit in the response's columns.
+    """
     notes: list[str] = []
     names = layout.names
     f = cols[layout.freq] * layout.freq_scale
@@ -323,7 +401,37 @@ def frf_from_arrays(arrays: dict[str, Any], where: str) -> tuple[
         NDArray[np.float64], NDArray[np.complex128], NDArray[np.float64] | None,
         list[str]] | None:
     """(freq_hz, H of shape (n,) or (n, outputs, inputs), coherence, notes) from the arrays
-    of an .npz/.mat file, or None when they hold no FRF (no frequency array)."""
+    of an .npz/.mat file, or None when they hold no FRF (no frequency array).
+
+    The frequency array is the first of ``freq_hz``, ``f_hz``, ``f``, ``freq``, ``frequency``,
+    ``frequencies``, ``Freq``, ``F`` (Hz), else of ``w``, ``omega``, ``freq_rad_s``,
+    ``w_rad_s`` (rad/s, converted to Hz), flattened. The response is the first of ``H``,
+    ``h``, ``frf``, ``FRF``, ``G``, ``g``, ``response``, else ``re`` + ``im``, else
+    ``mag_db`` + ``phase_deg``, else ``mag`` + ``phase_rad``. No unit is applied to H here.
+
+    Parameters
+    ----------
+    arrays : dict of str to array_like
+        The file's arrays by name.
+    where : str
+        Location put in front of an error message (the file).
+
+    Returns
+    -------
+    tuple or None
+        ``(freq_hz, h, coherence, notes)``: frequencies in Hz, shape (n,); H as complex, in the
+        file's units, frequency first: (n,), (n, outputs, inputs) (MATLAB's (outputs, inputs, n)
+        moved), or (n, m) for a 2-D array with an axis of length n that does not squeeze to
+        (n,); the ``coherence`` array in the same layout (float), or None; notes on conversions.
+        None when no frequency array is present.
+
+    Raises
+    ------
+    InputError
+        The response array is not numeric (e.g. strings, booleans, objects); no response
+        array is found beside the frequency array; the response or coherence has no axis with
+        one value per frequency.
+    """
     notes: list[str] = []
     fa = _array(arrays, _F_ARRAYS)
     scale = 1.0
@@ -385,11 +493,35 @@ def read_uff58(path: str | os.PathLike[str]) -> tuple[
     """FRF records of a universal file (dataset 58): (freq_hz, H per (output, input) name,
     coherence per channel, (output, input) unit labels if the records name them, notes).
 
+    Records of function type 4 are FRFs, type 6 coherences; others are skipped. A channel is
+    named by node and direction, e.g. ``("3+Z", "1+X")`` for response node 3 in +Z per
+    reference node 1 in +X. The records' abscissa is taken as Hz as stored (its unit label is
+    not read).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The universal file (``.uff``/``.unv``), read with pyuff.
+
+    Returns
+    -------
+    freq_hz : ndarray, shape (n,)
+        The records' common abscissa (frequencies, Hz).
+    frfs : dict of (str, str) to ndarray of complex, shape (n,)
+        H of each (output, input) channel, in the file's units (not converted to SI).
+    cohs : dict of (str, str) to ndarray, shape (n,)
+        Magnitude of each coherence record, by channel (empty when there are none).
+    units : tuple of (str, str) or None
+        (output, input) units of the first FRF record whose ordinate and denominator labels
+        are among those known (m, mm, um, V, mV, N, A, rad); None otherwise.
+    notes : list of str
+        How many FRF and coherence records were read.
+
     Raises
     ------
     InputError
-        The file is not a readable universal file, holds no FRF record, or its records do not
-        share their frequencies.
+        The file is not a readable universal file (or pyuff is not installed), holds no FRF
+        record, or its records do not share their frequencies.
     """
     where = os.fspath(path)
     try:

@@ -49,7 +49,23 @@ class MultiSeries:
 
 def numbered(names: list[str], letter: str) -> list[str]:
     """The columns named ``<letter><n>`` (``u1``, ``u_2``, ``u 3``; a unit after the name
-    allowed), in the order of n."""
+    allowed), in the order of n.
+
+    Parameters
+    ----------
+    names : list of str
+        The header's column names.
+    letter : str
+        The signal letter, ``"u"`` (inputs) or ``"y"`` (outputs); matched case-insensitively,
+        followed by an optional ``_``, ``-`` or blank and a number (inserted into a regular
+        expression as is, so it should be a plain letter).
+
+    Returns
+    -------
+    list of str
+        The full matching names (units included, e.g. ``"u2 [mV]"``) sorted by their number;
+        empty when none matches.
+    """
     pat = re.compile(rf"^{letter}[ _-]?(\d+)$", re.IGNORECASE)
     hits = []
     for n in names:
@@ -64,10 +80,32 @@ def signal_columns(names: list[str], asked: list[str] | None, letter: str, where
     """The columns of the inputs (``letter`` "u") or outputs ("y"): those ``asked`` for,
     else ``u``, else ``u1``, ``u2`` ..., else the one column named ``u_<something>``.
 
+    Parameters
+    ----------
+    names : list of str
+        The header's column names.
+    asked : list of str or None
+        Columns named explicitly by the caller; when non-empty they are returned as given,
+        without checking that they exist. None or empty: found from ``names``.
+    letter : str
+        ``"u"`` for the inputs, ``"y"`` for the outputs.
+    where : str
+        Location put in front of the error message (the file).
+    what : str
+        What the signal is called in the error message (``"input"``, ``"output"``).
+
+    Returns
+    -------
+    list of str
+        Full column names, in order: ``asked``; else the one column whose base name (unit
+        removed) is ``letter``; else the numbered ones (:func:`numbered`); else the single
+        column named ``letter`` followed by ``_`` or a blank and a word character.
+
     Raises
     ------
     InputError
-        None found (listing the columns there are).
+        None found (listing the columns there are), including when several columns are named
+        ``<letter>_<something>``; the hint names the ``input_col``/``output_col`` parameter.
     """
     if asked:
         return asked
