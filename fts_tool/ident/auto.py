@@ -75,7 +75,25 @@ class Candidate:
 def weights(h: NDArray[np.complex128], sigma: NDArray[np.float64] | None,
             plain: bool = False) -> NDArray[np.float64]:
     """The fit's weights: ones (``plain``) or :func:`~fts_tool.ident.quality.noise_weights`
-    (with the lines' measured sigma, or estimated from them)."""
+    (with the lines' measured sigma, or estimated from them).
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured FRF on the fitting lines (SI units).
+    sigma : ndarray, shape (n,), or None
+        Standard deviation of H per line, in H's units; None: estimated from the lines'
+        fourth differences (:func:`~fts_tool.ident.quality.estimated_sigma`). Ignored when
+        ``plain``.
+    plain : bool, optional
+        True for the unweighted fit (weighting ``"none"``).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Ones when ``plain``; else 1/sigma with sigma floored at 1 % of the smoothed |H|,
+        normalised to a largest weight of 1.
+    """
     return np.ones(h.size) if plain else noise_weights(h, sigma)
 
 
@@ -173,10 +191,24 @@ def choose(cands: list[Candidate]) -> Candidate:
     """The fewest parameters within ``ORDER_TOLERANCE`` of the best held-out error; ties go
     to the noise-weighted fit, then the lower error.
 
+    The best error is floored at ``SCORE_FLOOR``, so candidates all below it compete on
+    their parameter count only. "Noise-weighted" here is any weighting other than ``"none"``.
+
+    Parameters
+    ----------
+    cands : list of Candidate
+        The fitted candidates (structure x weighting), with their held-out errors (``holdout``,
+        a fraction) and parameter counts.
+
+    Returns
+    -------
+    Candidate
+        The chosen one (the same object, not a copy).
+
     Raises
     ------
     InputError
-        No candidate could be fitted.
+        No candidate could be fitted (``cands`` is empty).
     """
     if not cands:
         raise InputError("no model structure could be fitted to the data", where="${data}")

@@ -74,7 +74,24 @@ def without_hold(est: FrfEstimate, fs: float) -> FrfEstimate:
     the half sample) or a wrong delay on it, and a sampled loop that applies its own hold
     would count it twice. H is divided by the hold on every line and its noise by the droop
     (the hold's first image, at fs - f, is below the droop by the plant's roll-off and
-    left); identify adds the half sample back to the model's delay as ``hold_delay_s``."""
+    left); identify adds the half sample back to the model's delay as ``hold_delay_s``.
+
+    Parameters
+    ----------
+    est : FrfEstimate
+        The estimate from the sampled record; with several outputs (``h`` of shape
+        (n, outputs)) only the first column is corrected (a second one, a collocated force,
+        has a feed-through the hold does not delay).
+    fs : float
+        Sample rate of the record (the hold's rate), Hz.
+
+    Returns
+    -------
+    FrfEstimate
+        A copy with ``h`` divided by the hold, ``variance`` divided by the squared droop
+        ``sinc(f/fs)**2``, and a note appended to ``description``; the coherence and the other
+        fields are unchanged.
+    """
     from dataclasses import replace as _replace
 
     g = np.sinc(est.freq_hz / fs) * np.exp(-1j * np.pi * est.freq_hz / fs)
@@ -96,7 +113,29 @@ def detect_period(u: NDArray[np.float64], *, min_periods: int = 2,
     """Smallest lag P (N/P >= ``min_periods``) with u[k + P] = u[k] to within ``tolerance``
     of the RMS (a measured excitation carries noise; a chirp is far from periodic at any
     shorter lag), after the input has decorrelated (autocorrelation below 0.5), and the best
-    of the consecutive lags that pass."""
+    of the consecutive lags that pass.
+
+    Only the first ``PERIOD_SEARCH_SAMPLES`` samples are searched (N is their count), so a
+    longer period must be given explicitly. Candidate lags are those whose normalised
+    autocorrelation exceeds ``1 - tolerance**2``; the first that passes the RMS test starts a
+    run of consecutive passing lags, and the lag of that run with the smallest mismatch is
+    returned (so not always the smallest passing lag).
+
+    Parameters
+    ----------
+    u : ndarray, shape (N,)
+        The input record (any unit).
+    min_periods : int, optional
+        Least number of whole periods the record must hold (P <= N // ``min_periods``).
+    tolerance : float, optional
+        Largest RMS of ``u[k + P] - u[k]`` as a fraction of the RMS of ``u`` (mean removed).
+
+    Returns
+    -------
+    int or None
+        The period in samples; None for a constant input, one that never decorrelates
+        within the searched lags, or when no lag passes.
+    """
     x = u[:PERIOD_SEARCH_SAMPLES]  # a period longer than half this must be given explicitly
     n = x.size
     x = x - x.mean()
@@ -134,18 +173,51 @@ def estimate_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float, *,
                  periodic: bool | None = None, nperseg: int | None = None) -> FrfEstimate:
     """FRF of y (one or more output columns) to u.
 
+    The estimator is chosen from the data (see the module docstring): periodic (given or
+    detected period, or a record that is one whole period of a multisine), a single sweep
+    (full-record ratio), or H1 by Welch otherwise. Lines outside [fmin, fmax], the DC line
+    and lines the input does not excite are dropped (``screened`` lists the latter).
+
     Parameters
     ----------
     u : (n,) ndarray
+        The input record (its own unit, e.g. V), sampled at ``fs``.
     y : (n,) or (n, m) ndarray
+        The output record(s), same length and sampling.
     fs : float, Hz
+        Sample rate.
     fmin, fmax : float, Hz, optional
-        Band kept in the estimate.
+        Band kept in the estimate; default 0 and fs/2.
     period_samples : int, optional
         Period of a periodic excitation; detected when ``periodic`` is None or True.
+        When given it is used whatever ``periodic`` says.
     skip_periods : int, optional
         Leading (transient) periods dropped; default: those whose output departs from the
         later periods' steady state (at most 2).
+    periodic : bool, optional
+        True: the input must be periodic (error when no period is given or found); False: no
+        period is detected (Welch or the sweep estimator); None (default): detected.
+    nperseg : int, optional
+        Welch segment length, samples; giving it selects Welch for a non-periodic input (no
+        sweep or one-period test). Default: chosen from ``fs``, ``fmin`` and n (at least 4
+        lines per fmin, 8 averages when possible).
+
+    Returns
+    -------
+    FrfEstimate
+        Lines in Hz within the band; ``h``, ``coherence`` and ``variance`` of shape (k,) for a
+        1-D ``y``, (k, m) for a 2-D one (``coherence`` None for a periodic estimate,
+        ``variance`` None for a single period), with the method, averages, period and what was
+        screened.
+
+    Raises
+    ------
+    InputError
+        ``fmin`` is at or above the Nyquist frequency, or not 0 <= fmin < fmax; ``periodic``
+        is True but no period is given or found; a non-periodic record shorter than 2 periods
+        of ``fmin``; ``skip_periods`` leaves no period; no line of a periodic input stands
+        above its noise; a sweep excites fewer than 3 lines in the band; no line lies in the
+        band.
     """
     y2 = y[:, None] if y.ndim == 1 else y
     n = u.size
@@ -260,7 +332,23 @@ def is_sweep(u: NDArray[np.float64], parts: int = 16) -> bool:
     moves monotonically (rank correlation with time 0.95 or more), over at least a factor
     1.5 (a chirp, linear or logarithmic, or a stepped sine; not noise or a multisine).
     Pieces without the sweep (the silence a DAQ records before and after it: power below
-    1e-4 of the strongest piece's) are left out; at least 4 must carry it."""
+    1e-4 of the strongest piece's) are left out; at least 4 must carry it.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n,)
+        The input record.
+    parts : int, optional
+        Number of equal pieces the record is cut into (a remainder of fewer than ``parts``
+        samples at the end is ignored).
+
+    Returns
+    -------
+    bool
+        True for a sweep, rising or falling. False too when a piece would hold fewer than 16
+        samples, when the live pieces are not one consecutive run (bursts), or when a
+        centroid is zero or not finite.
+    """
     m = u.size // parts
     if m < 16:
         return False
@@ -298,7 +386,22 @@ def difference_variance(h: NDArray[np.complex128], half: int = 16) -> NDArray[np
     E|H[k-2] - 4 H[k-1] + 6 H[k] - 4 H[k+1] + H[k+2]|^2 = 70 sigma^2, median-smoothed (the
     median of an exponential variate is ln 2 times its mean). Second differences also see a
     resonance's curvature (|H''| df^2, 1e-3 of |H| for 80 lines across the half-power band,
-    which then weighed the resonance down on clean data); fourth differences see df^4."""
+    which then weighed the resonance down on clean data); fourth differences see df^4.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        FRF on consecutive, evenly spaced lines (one channel).
+    half : int, optional
+        Half-width of the running median, in lines: it spans ``2 half + 1`` lines (shrinking
+        at the ends, where the first and last difference are repeated).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Estimated variance of H per line, in H's units squared. With fewer than 5 lines, the
+        variance of all of them on every line (0 for a single line).
+    """
     if h.size < 5:
         return np.full(h.size, np.var(h) if h.size > 1 else 0.0)
     d4 = np.abs(h[:-4] - 4 * h[1:-3] + 6 * h[2:-2] - 4 * h[3:-1] + h[4:]) ** 2 / 70
@@ -382,7 +485,25 @@ def sweep_band(u: NDArray[np.float64], fs: float, parts: int = 64) -> tuple[floa
     low end of a sweep that starts at 20 Hz: the band had started at 0 Hz, and a drifting
     output then gave a pole pair at 1.9 Hz and a right-half-plane zero from lines the sweep
     never ran through. The low end is also bounded by the sweep's instantaneous frequency
-    from the input's zero crossings (:func:`_crossing_start`), with a fifth of margin."""
+    from the input's zero crossings (:func:`_crossing_start`), with a fifth of margin.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n,)
+        The input record (a sweep).
+    fs : float
+        Sample rate, Hz.
+    parts : int, optional
+        Number of pieces; pieces whose peak is below 1e-3 of the strongest (silence) are left
+        out.
+
+    Returns
+    -------
+    lo, hi : float
+        The band, Hz, within [0, fs/2]; (0, fs/2) when a piece would hold fewer than 16
+        samples. ``lo`` is lowered to 0.8 times the zero-crossing estimate of the start when
+        that lies below ``hi``.
+    """
     low = _crossing_start(u, fs)
     lo, hi = _piece_band(u, fs, parts)
     if low is not None and 0.8 * low < hi:
@@ -551,6 +672,21 @@ def is_one_period(u: NDArray[np.float64], *, floor_db: float = 80.0,
     Filtered noise also has empty lines, above its band only, and its in-band lines scatter
     as a Rayleigh variable (a tenth of them 8 dB or more below the median). Records longer
     than ``PERIOD_SEARCH_SAMPLES`` are not tested (give the period).
+
+    Parameters
+    ----------
+    u : ndarray, shape (n,)
+        The input record (mean removed before the DFT; the DC line is not counted).
+    floor_db : float, optional
+        How far below the largest line a line must lie to count as empty, dB.
+    fraction : float, optional
+        Least fraction of the lines that must be empty.
+
+    Returns
+    -------
+    bool
+        True for one whole period of a multisine; False also for fewer than 16 lines, an
+        all-zero input or a record longer than ``PERIOD_SEARCH_SAMPLES``.
     """
     if u.size > PERIOD_SEARCH_SAMPLES:  # as for a period: a longer one must be given
         return False
@@ -602,16 +738,24 @@ def mimo_periodic_frf(u: NDArray[np.float64], y: NDArray[np.float64], fs: float,
     ----------
     u, y : (N, n_channels, n_experiments, n_periods) ndarray
         The layout of the CubeSpec FSM benchmark; n_experiments = n_channels.
+        ``u`` holds the inputs, ``y`` the outputs (its second axis the outputs); N samples
+        per period. ``U`` at each excited line must be invertible (the experiments'
+        excitations linearly independent).
+    fs : float
+        Sample rate, Hz.
     period : int
         Period index used (default the last, i.e. steady state).
     floor_db : float
         Lines whose input power is this far below the largest are left out (80 dB keeps the
         FSM's unexcited 3000 Hz line, at -62 to -74 dB; ``EXCITED_DB`` drops it).
+        The power is summed over inputs and experiments; the DC line is always left out.
 
     Returns
     -------
     freq_hz : (k,) ndarray, excited lines
+        Frequencies of the kept lines, Hz.
     G : (k, n_out, n_in) ndarray
+        The complex FRF matrix per line, in the records' units (output per input).
     """
     U = np.fft.rfft(u[:, :, :, period], axis=0)  # (lines, inputs, experiments)
     Y = np.fft.rfft(y[:, :, :, period], axis=0)
