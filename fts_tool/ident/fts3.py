@@ -26,7 +26,31 @@ __all__ = ["Fts3Fit", "fit_fts3", "fts3_response"]
 
 def fts3_response(freq_hz: NDArray[np.float64], gain: float, f0: float, zeta: float, tau: float,
                   delay: float) -> NDArray[np.complex128]:
-    """Eq. 8 with a pure delay at ``freq_hz`` (Hz)."""
+    """Eq. 8 with a pure delay at ``freq_hz`` (Hz).
+
+    P(j w) = gain w0^2 exp(-j w T) / ((1 + tau j w)((j w)^2 + 2 zeta w0 j w + w0^2)), with
+    w = 2 pi f and w0 = 2 pi f0.
+
+    Parameters
+    ----------
+    freq_hz : ndarray
+        Frequencies, Hz (any shape).
+    gain : float
+        Static gain eps, output per input in SI units (e.g. m/V).
+    f0 : float
+        Natural frequency of the mode, Hz.
+    zeta : float
+        Damping ratio of the mode (dimensionless).
+    tau : float
+        Time constant of the first-order lag, s.
+    delay : float
+        Pure delay T, s.
+
+    Returns
+    -------
+    ndarray of complex
+        P at each frequency, same shape as ``freq_hz``.
+    """
     s = 2j * np.pi * freq_hz
     w0 = 2 * np.pi * f0
     return gain * w0**2 * np.exp(-s * delay) / ((1 + tau * s) * (s**2 + 2 * zeta * w0 * s

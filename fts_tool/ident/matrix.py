@@ -270,7 +270,27 @@ def estimate_frf_matrix(ms: MultiSeries, *, fmin: float | None = None,
 
 
 def matrix_lines(fm: FrfMatrix, fmin: float | None, fmax: float | None) -> MatrixLines:
-    """A measured FRF matrix on the band, channels not measured left as NaN."""
+    """A measured FRF matrix on the band, channels not measured left as NaN.
+
+    Parameters
+    ----------
+    fm : FrfMatrix
+        The measured matrix: ``h`` of shape (n, outputs, inputs), SI, lines in Hz.
+    fmin, fmax : float or None
+        Band kept, Hz (inclusive); None: no bound on that side. The DC line is always left out.
+
+    Returns
+    -------
+    MatrixLines
+        The lines in the band with ``h`` (and the coherence, when measured) as given, no noise
+        variance, method ``"measured-frf"``, the median line spacing as the resolution and one
+        average.
+
+    Raises
+    ------
+    InputError
+        No line of the FRF lies in the band.
+    """
     keep = _band(fm.freq_hz, fmin, fmax)
     if not np.any(keep):
         raise InputError(f"no line of the FRF lies in the band {fmin}-{fmax} Hz",

@@ -42,15 +42,43 @@ def simulate_measurement(model: Tf, u: NDArray[np.float64], fs: float, *,
     ----------
     model : Tf
         The plant, with its delay (applied in whole samples).
+        Its delay is rounded to the nearest whole number of samples; the plant must be stable
+        (no pole in the right half-plane; poles at the origin are allowed).
     u : (n,) ndarray
         Input samples, plant input units.
     fs : float, Hz
+        Sample rate (the hold's rate).
+    force_model : Tf, optional
+        The collocated force channel; its response is computed from the same held, delayed
+        (and hysteretic) input, so ``model``'s delay applies and ``force_model``'s own delay is
+        not used. No noise is added to it. None: no force output.
     noise : float
         Output noise RMS in output units, or a fraction of the output RMS when
         ``noise_relative``.
+        White Gaussian noise, added to the output only.
+    noise_relative : bool
+        Whether ``noise`` is a fraction of the noise-free output's RMS.
     hysteresis : float
         Bouc-Wen strength on the input (:mod:`fts_tool.sim.hysteresis`), calibrated to the
         input's half-span.
+        In [0, 0.5); 0 (default) is a linear plant.
+    seed : int
+        Seed of the noise generator (``numpy.random.default_rng``), in [0, 2**32).
+
+    Returns
+    -------
+    y : (n,) ndarray
+        Simulated output samples, plant output units.
+    force : (n,) ndarray or None
+        Simulated force samples (units of ``force_model``'s output), None without
+        ``force_model``.
+
+    Raises
+    ------
+    InputError
+        ``noise`` negative or not finite; ``hysteresis`` outside [0, 0.5); ``seed`` outside
+        [0, 2**32); the delay is not shorter than the record; the plant is unstable; the
+        simulated output overflows.
     """
     if not (math.isfinite(noise) and noise >= 0):
         raise InputError(f"expected a non-negative, finite noise level, found {noise}",
@@ -93,7 +121,40 @@ def simulate_plant_measurement(plant: Plant, u: NDArray[np.float64], fs: float, 
                                noise: float = 0.0, noise_relative: bool = False,
                                hysteresis: float = 0.0, seed: int = 0
                                ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-    """:func:`simulate_measurement` of a plant artefact (with its force model, if any)."""
+    """:func:`simulate_measurement` of a plant artefact (with its force model, if any).
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant artefact with a parametric ``model`` (its delay included) and
+        optionally a ``force_model``.
+    u : (n,) ndarray
+        Input samples, plant input units.
+    fs : float
+        Sample rate, Hz.
+    noise : float
+        Output noise RMS in output units, or a fraction of the output RMS when
+        ``noise_relative``.
+    noise_relative : bool
+        Whether ``noise`` is a fraction of the noise-free output's RMS.
+    hysteresis : float
+        Bouc-Wen strength on the input, in [0, 0.5) (see :func:`simulate_measurement`).
+    seed : int
+        Seed of the noise generator, in [0, 2**32).
+
+    Returns
+    -------
+    y : (n,) ndarray
+        Simulated output samples.
+    force : (n,) ndarray or None
+        Simulated force samples, None when the plant has no force model.
+
+    Raises
+    ------
+    InputError
+        The plant has several channels or no parametric model
+        (:func:`~fts_tool.systems.plant_model`), or any error of :func:`simulate_measurement`.
+    """
     force = model_tf(plant.force_model) if plant.force_model is not None else None
     return simulate_measurement(plant_model(plant), u, fs, force_model=force, noise=noise,
                                 noise_relative=noise_relative, hysteresis=hysteresis,
@@ -289,7 +350,27 @@ def zoh_response_exact(model: Tf, u: NDArray[np.float64], fs: float
     ``u`` held by a zero-order hold, exactly: in modal form, with the delay split into D whole
     samples and a fraction f = delay - D T, each mode x' = a x + u(t - f) obeys
     x[k+1] = e^{aT} x[k] + (e^{a(T-f)} - 1)/a u[k] + e^{a(T-f)} (e^{af} - 1)/a u[k-1].
-    None when the model has a repeated pole (no modal form)."""
+    None when the model has a repeated pole (no modal form).
+
+    A direct feed-through (a biproper model) passes ``u`` on, one sample later when the delay
+    has a fraction. The partial fractions are checked against the model at 7 lines from 1 Hz
+    to fs/2; a relative mismatch above 1e-6 also gives None.
+
+    Parameters
+    ----------
+    model : Tf
+        The plant (proper), with its delay ``delay_s`` (s).
+    u : (n,) ndarray
+        Input samples, plant input units.
+    fs : float
+        Sample rate, Hz (T = 1/fs).
+
+    Returns
+    -------
+    (n,) ndarray or None
+        Output samples (plant output units) at the sampling instants t = k T, the hold of
+        u[0] starting at t = 0; None when no accurate modal form exists.
+    """
     from scipy.signal import lfilter
 
     from .uncertainty import partial_fractions

@@ -39,7 +39,33 @@ __all__ = ["matrix_of", "channel_table", "identify_channels"]
 
 def matrix_of(data: MultiSeries | FrfMatrix, opts: IdentifyOptions) -> MatrixLines:
     """The FRF matrix of the data, on the options' band; a record's DAQ hold taken out
-    (``opts.hold``: :func:`~fts_tool.ident.frf.without_hold`)."""
+    (``opts.hold``: :func:`~fts_tool.ident.frf.without_hold`).
+
+    Unlike :func:`~fts_tool.ident.frf.without_hold`, every output is divided by the hold.
+
+    Parameters
+    ----------
+    data : MultiSeries or FrfMatrix
+        A multi-input/multi-output record (SI) or a measured FRF matrix.
+    opts : IdentifyOptions
+        Uses ``fmin``, ``fmax`` (Hz), ``period_samples``, ``skip_periods`` and ``hold``; the
+        hold is taken out of a record only when ``hold == "zoh"`` (``"auto"`` must have been
+        decided before: here it leaves the estimate as is). A measured matrix is never
+        corrected.
+
+    Returns
+    -------
+    MatrixLines
+        ``h[k, o, i]`` on the excited lines of the band (Hz), its noise variance when known,
+        and the estimate's description.
+
+    Raises
+    ------
+    InputError
+        From :func:`~fts_tool.ident.matrix.estimate_frf_matrix` or
+        :func:`~fts_tool.ident.matrix.matrix_lines`: no excited line, no line in the band, too
+        few experiments for the inputs.
+    """
     if isinstance(data, FrfMatrix):
         return matrix_lines(data, opts.fmin, opts.fmax)
     m = estimate_frf_matrix(data, fmin=opts.fmin, fmax=opts.fmax,
@@ -63,7 +89,31 @@ def channel_table(data: MultiSeries | FrfMatrix, opts: IdentifyOptions
                   ) -> tuple[FrfTable, Estimator]:
     """One channel (``opts.channel``, ``OUT,IN``) of the FRF matrix estimated from every
     input, as a single-channel FRF with its noise (a single-input estimate from one input of
-    several excited together would take the others' response for noise)."""
+    several excited together would take the others' response for noise).
+
+    Parameters
+    ----------
+    data : MultiSeries or FrfMatrix
+        A multi-input/multi-output record (SI) or a measured FRF matrix.
+    opts : IdentifyOptions
+        ``channel`` must be set (names or 1-based numbers, ``"y2,u1"``); band, period and hold
+        settings as for :func:`matrix_of`.
+
+    Returns
+    -------
+    table : FrfTable
+        The channel's finite lines (Hz), H (SI), its coherence (clipped to [0, 1]) and sigma
+        (the square root of the matrix's variance; None when unknown or not all positive),
+        with the data's notes and one on the channel.
+    estimator : Estimator
+        How the matrix was estimated (method, resolution in Hz, averages, description).
+
+    Raises
+    ------
+    InputError
+        ``opts.channel`` is malformed or names an output or input the data do not have, the
+        matrix cannot be estimated, or the channel has fewer than 4 finite lines.
+    """
     assert opts.channel is not None
     outs, ins = _names(data)
     o, i = parse_channel(opts.channel, outs, ins)
