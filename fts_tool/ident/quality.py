@@ -34,7 +34,23 @@ class FitQuality:
 
 
 def fit_quality(h: NDArray[np.complex128], model: NDArray[np.complex128]) -> FitQuality:
-    """Quality of ``model`` against the measured ``h`` on the same lines."""
+    """Quality of ``model`` against the measured ``h`` on the same lines.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured FRF (SI units).
+    model : ndarray of complex, shape (n,)
+        The model's response on the same lines.
+
+    Returns
+    -------
+    FitQuality
+        ``nrmse`` = ||H - M|| / ||H|| (a fraction); ``max_mag_error_db``, the largest
+        |20 log10 |M/H|| over the lines where it is finite (inf when it is finite nowhere);
+        ``max_phase_error_deg``, the largest |angle(M/H)| in degrees (within [0, 180]; NaN if
+        a line has H = 0).
+    """
     err = h - model
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = model / h
@@ -47,7 +63,22 @@ def fit_quality(h: NDArray[np.complex128], model: NDArray[np.complex128]) -> Fit
 
 def weighted_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128],
                    w: NDArray[np.float64]) -> float:
-    """||w (H - M)|| / ||w H||: the error the weighted fit minimises, normalised."""
+    """||w (H - M)|| / ||w H||: the error the weighted fit minimises, normalised.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured FRF.
+    model : ndarray of complex, shape (n,)
+        The model's response on the same lines.
+    w : ndarray, shape (n,)
+        Non-negative weight per line (e.g. :func:`noise_weights`); only their ratios matter.
+
+    Returns
+    -------
+    float
+        The weighted NRMSE, a fraction (0.01 = 1 %).
+    """
     return float(np.linalg.norm(w * (h - model)) / np.linalg.norm(w * h))
 
 
@@ -57,7 +88,31 @@ def line_sigma(h: NDArray[np.complex128], coherence: NDArray[np.float64] | None,
     """sigma of H per line, floored at 1 % of its median so that no line's weight runs away;
     None when the data says nothing about its noise, or when that noise is at the level of
     rounding (median sigma below 1e-6 |H|: noise-free data, where the misfit is all model
-    error and 1/sigma would weight lines at random)."""
+    error and 1/sigma would weight lines at random).
+
+    The first source given is used: ``sigma``, else ``variance``, else ``coherence``
+    (Bendat & Piersol, sigma^2 = (1 - gamma^2) / (2 n gamma^2) |H|^2, gamma^2 clipped to
+    [1e-6, 1 - 1e-9]).
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured FRF (SI units).
+    coherence : ndarray, shape (n,), or None
+        Magnitude-squared coherence per line, in [0, 1].
+    variance : ndarray, shape (n,), or None
+        Variance of H per line, H's units squared (negative values read as 0).
+    n_averages : int, optional
+        Number of averages behind the coherence (the n above; at least 1 is used).
+    sigma : ndarray, shape (n,), or None
+        Standard deviation of H per line, H's units, as measured (e.g. a ``sigma`` column).
+
+    Returns
+    -------
+    ndarray, shape (n,), or None
+        sigma per line in H's units, at least 1 % of its median; None as said above (no
+        source, a median of 0 or NaN, or noise at the rounding level).
+    """
     if sigma is not None:
         out = np.asarray(sigma, float)
     elif variance is not None:
@@ -76,7 +131,23 @@ def line_sigma(h: NDArray[np.complex128], coherence: NDArray[np.float64] | None,
 def line_weights(h: NDArray[np.complex128], coherence: NDArray[np.float64] | None,
                  variance: NDArray[np.float64] | None) -> NDArray[np.float64]:
     """1/sigma of the log-FRF per line (sigma_log = sigma_H/|H|), floor-limited; ones when
-    the noise is unknown."""
+    the noise is unknown.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured FRF.
+    coherence : ndarray, shape (n,), or None
+        Magnitude-squared coherence per line (read with one average).
+    variance : ndarray, shape (n,), or None
+        Variance of H per line, H's units squared (used before the coherence).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        |H| / sigma_H per line, sigma_H from :func:`line_sigma` (floored at 1 % of its median);
+        ones when :func:`line_sigma` gives None. Not normalised.
+    """
     sig = line_sigma(h, coherence, variance)
     if sig is None:
         return np.ones(h.size)
@@ -84,7 +155,19 @@ def line_weights(h: NDArray[np.complex128], coherence: NDArray[np.float64] | Non
 
 
 def smoothed_magnitude(h: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """|H| as a running median over a hundredth of the lines (at least 5)."""
+    """|H| as a running median over a hundredth of the lines (at least 5).
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The FRF on its lines.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The running median of |H| over ``max(5, n // 100)`` lines made odd (at most n), the
+        window shrinking at the ends; H's units.
+    """
     mag = np.abs(np.asarray(h))
     size = max(5, mag.size // 100) | 1
     return running_median(mag, min(size, mag.size), "nearest")
@@ -92,7 +175,18 @@ def smoothed_magnitude(h: NDArray[np.complex128]) -> NDArray[np.float64]:
 
 def estimated_sigma(h: NDArray[np.complex128]) -> NDArray[np.float64]:
     """The noise of each line estimated from the lines themselves: the square root of the
-    fourth-difference variance (:func:`~fts_tool.ident.frf.difference_variance`)."""
+    fourth-difference variance (:func:`~fts_tool.ident.frf.difference_variance`).
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        FRF on consecutive, evenly spaced lines.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Estimated standard deviation of H per line, H's units.
+    """
     from .frf import difference_variance
 
     return np.sqrt(np.maximum(difference_variance(np.asarray(h, complex)), 0.0))
@@ -105,7 +199,20 @@ def noise_weights(h: NDArray[np.complex128], sigma: NDArray[np.float64] | None =
     a leakage-biased resonance, smooth, is not taken for noise as an H1 coherence takes it),
     at least ``NOISE_FLOOR`` of the smoothed magnitude (no line is asked to fit better than
     1 % of its size: noise-free data are weighted relative to the response, every decade of
-    it alike); normalised to a largest weight of 1."""
+    it alike); normalised to a largest weight of 1.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The FRF on its lines.
+    sigma : ndarray, shape (n,), optional
+        Standard deviation of H per line, H's units; None (default): estimated from ``h``.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Weights in (0, 1], the largest 1.
+    """
     s = estimated_sigma(h) if sigma is None else np.asarray(sigma, float)
     w = 1.0 / np.maximum(np.maximum(s, NOISE_FLOOR * smoothed_magnitude(h)), 1e-300)
     return w / np.max(w)
@@ -119,7 +226,22 @@ def score_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128],
     right in both: the plain NRMSE of a double integrator sees only its lowest lines and
     passes a model without its modes three decades down; the noise-weighted one, with a
     noise estimated from lines that do not resolve a resonance, can pass a model without
-    that resonance. For a response of constant noise and modest range the two agree."""
+    that resonance. For a response of constant noise and modest range the two agree.
+
+    Parameters
+    ----------
+    h : ndarray of complex, shape (n,)
+        The measured (held-out) lines.
+    model : ndarray of complex, shape (n,)
+        The model's response on the same lines.
+    sigma : ndarray, shape (n,), optional
+        Standard deviation of H per line, H's units; None: estimated from ``h``.
+
+    Returns
+    -------
+    float
+        The score, a fraction (0.01 = 1 %).
+    """
     plain = float(np.linalg.norm(h - model) / np.linalg.norm(h))
     return max(plain, weighted_nrmse(h, model, noise_weights(h, sigma)))
 
