@@ -58,7 +58,25 @@ class RationalFit:
 def eval_zpk(z: NDArray[np.complex128], p: NDArray[np.complex128], k: float,
              s: ArrayLike) -> NDArray[np.complex128]:
     """k prod(s - z) / prod(s - p) at the points ``s`` (factors interleaved, so that 40
-    zeros and poles at 1e5 rad/s neither overflow nor underflow)."""
+    zeros and poles at 1e5 rad/s neither overflow nor underflow).
+
+    Parameters
+    ----------
+    z : ndarray of complex
+        Zeros, rad/s (any number, may be empty).
+    p : ndarray of complex
+        Poles, rad/s.
+    k : float
+        Gain of the zero-pole-gain form (the ratio of the leading coefficients).
+    s : array_like of complex
+        Points of the Laplace variable, rad/s (``2j * pi * f`` for frequencies f in Hz); any
+        shape.
+
+    Returns
+    -------
+    ndarray of complex
+        The rational function at ``s``, same shape as ``s``; no delay.
+    """
     s = np.asarray(s, dtype=complex)
     out = np.full(s.shape, k, dtype=complex)
     nz, np_ = len(z), len(p)
@@ -71,12 +89,37 @@ def eval_zpk(z: NDArray[np.complex128], p: NDArray[np.complex128], k: float,
 
 
 def reflect(poles: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    """Stable poles: reflect Re > 0 into the left half-plane (poles at 0 stay)."""
+    """Stable poles: reflect Re > 0 into the left half-plane (poles at 0 stay).
+
+    Parameters
+    ----------
+    poles : ndarray of complex
+        Poles, rad/s.
+
+    Returns
+    -------
+    ndarray of complex
+        The poles with the real part of each one with Re > 0 negated (imaginary parts kept;
+        poles with Re <= 0, those on the imaginary axis included, unchanged), same order.
+    """
     return np.where(poles.real > 0, -poles.real + 1j * poles.imag, poles)
 
 
 def conj_pairs(r: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    """Make a root set exactly conjugate-symmetric (real polynomial)."""
+    """Make a root set exactly conjugate-symmetric (real polynomial).
+
+    Parameters
+    ----------
+    r : ndarray of complex
+        Roots (e.g. poles in rad/s) that are conjugate-symmetric up to rounding.
+
+    Returns
+    -------
+    ndarray of complex
+        The roots of the real part of the monic polynomial with roots ``r`` (so the
+        complex ones come in exact conjugate pairs); the order may differ from ``r``. An empty
+        ``r`` is returned as is.
+    """
     return roots(np.real(np.poly(r))) if r.size else r
 
 
@@ -86,7 +129,47 @@ def fit_rational(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
                  rel_weights: NDArray[np.float64] | None = None) -> RationalFit:
     """Sanathanan-Koerner fit of num (degree n_zeros) / den (degree n_poles) with the
     absolute error weighted by ``weights`` (1/sigma), then NLS on the complex log error
-    weighted by ``rel_weights`` (|H|/sigma; default ``weights``)."""
+    weighted by ``rel_weights`` (|H|/sigma; default ``weights``).
+
+    The iterations work in s/w_n, w_n = 2 pi sqrt(f[0] f[-1]), with the denominator monic in
+    its highest power. Unstable poles are reflected into the left half-plane
+    (:func:`reflect`; zeros are not); the gain is the weighted least-squares one for those
+    poles and zeros. The NLS result is kept only when it lowers the weighted relative error.
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (n,)
+        Frequency lines, Hz, positive and increasing.
+    h : ndarray of complex, shape (n,)
+        The measured FRF on those lines (SI units), delay included.
+    weights : ndarray, shape (n,), optional
+        Weight of the absolute error per line (1/sigma); None: ones.
+    n_poles : int
+        Denominator degree, at least 1.
+    n_zeros : int
+        Numerator degree, at most ``n_poles``.
+    delay_s : float, optional
+        A known pure delay, s: taken out of the data before the fit and kept in the model.
+    iterations : int, optional
+        Most Sanathanan-Koerner iterations (they stop when the denominator no longer changes,
+        relative tolerance 1e-10).
+    refine : bool, optional
+        Whether to refine by NLS (Levenberg-Marquardt, at most 300 evaluations).
+    rel_weights : ndarray, shape (n,), optional
+        Weights of the NLS's complex log error per line (|H|/sigma); None: ``weights``.
+
+    Returns
+    -------
+    RationalFit
+        Zeros, poles (rad/s), gain and polynomials in s, the delay, the quality against ``h``
+        (delay in the model), and ``method`` (``"sanathanan-koerner"``, ``"+nls"`` when the
+        refinement was kept).
+
+    Raises
+    ------
+    InputError
+        ``n_zeros > n_poles``, ``n_poles < 1``, or fewer than ``n_poles + n_zeros + 2`` lines.
+    """
     if n_zeros > n_poles:
         raise InputError(f"expected no more zeros than poles, found {n_zeros} > {n_poles}",
                          where="${n_zeros}")

@@ -54,7 +54,29 @@ def isolated_outliers(f: NDArray[np.float64], h: NDArray[np.complex128], *, half
                       ) -> NDArray[np.bool_]:
     """Mask of the isolated outlier lines (see the module docstring). A candidate is taken
     out only if its neighbours then look clean: a cluster of large errors is a feature of
-    the response (a resonance sharper than the line spacing), not an outlier."""
+    the response (a resonance sharper than the line spacing), not an outlier.
+
+    Parameters
+    ----------
+    f : ndarray, shape (n,)
+        Frequency lines, Hz, increasing (the quadratic's variable is scaled by the median
+        spacing).
+    h : ndarray of complex, shape (n,)
+        The measured FRF on those lines.
+    half : int, optional
+        Each line is predicted from its ``2 half`` nearest other lines.
+    threshold : float, optional
+        A line is an outlier when its prediction error exceeds this many times the running
+        median of the errors (51 lines).
+    max_fraction : float, optional
+        Largest fraction of the lines taken out (flagging stops once ``max_fraction * n`` are;
+        at least one line can be flagged whatever n).
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        True at the outlier lines; all False with fewer than ``4 half + 3`` lines.
+    """
     n = h.size
     bad = np.zeros(n, bool)
     feature = np.zeros(n, bool)
@@ -83,7 +105,28 @@ def shows_feature(f: NDArray[np.float64], h: NDArray[np.complex128], f0: float, 
     to it stands out from a quadratic through its neighbours by more than ``threshold``
     times the local noise (the running median of those prediction errors, as in
     :func:`isolated_outliers`). A feature narrower than the line spacing that the model has
-    but the lines do not show is not supported by the data."""
+    but the lines do not show is not supported by the data.
+
+    Parameters
+    ----------
+    f : ndarray, shape (n,)
+        Frequency lines, Hz, increasing.
+    h : ndarray of complex, shape (n,)
+        The measured FRF on those lines.
+    f0 : float
+        Frequency of the model's peak or notch, Hz.
+    half : int, optional
+        Each line is predicted from its ``2 half`` nearest other lines.
+    threshold : float, optional
+        How many times the local noise a line must stand out (errors computed on the up to
+        120 lines around ``f0``).
+
+    Returns
+    -------
+    bool
+        True when the line just below or at/above ``f0`` stands out; False when it does not,
+        when ``f0`` lies outside [f[0], f[-1]] or with fewer than ``4 half + 3`` lines.
+    """
     n = h.size
     if n < 4 * half + 3 or not f[0] <= f0 <= f[-1]:
         return False
