@@ -95,17 +95,57 @@ class FitLines:
 def holdout_nrmse(fit: RationalFit, val: FitLines) -> float:
     """The score of ``fit`` (delay included) on the lines of ``val``:
     :func:`~fts_tool.ident.quality.score_nrmse`, the NRMSE weighted by the held-out lines'
-    noise (the plain NRMSE for a response of constant noise and modest range)."""
+    noise (the plain NRMSE for a response of constant noise and modest range).
+
+    Parameters
+    ----------
+    fit : RationalFit
+        The model, its delay ``delay_s`` included in the response.
+    val : FitLines
+        The held-out lines (Hz, H) and their noise ``s`` (None: estimated from the lines);
+        their fit weights ``w`` are not used.
+
+    Returns
+    -------
+    float
+        The larger of the plain and the noise-weighted NRMSE, a fraction.
+    """
     return score_nrmse(val.h, fit.response(val.f), val.s)
 
 
 def n_parameters(n_poles: int, n_zeros: int, delay: bool) -> int:
-    """Real parameters of a rational model: its poles, zeros, gain and delay."""
+    """Real parameters of a rational model: its poles, zeros, gain and delay.
+
+    Parameters
+    ----------
+    n_poles : int
+        Number of poles.
+    n_zeros : int
+        Number of zeros.
+    delay : bool
+        Whether the model has a delay (one more parameter).
+
+    Returns
+    -------
+    int
+        ``n_poles + n_zeros + 1 + delay``.
+    """
     return n_poles + n_zeros + 1 + int(delay)
 
 
 def line_spacing(f: NDArray[np.float64]) -> float:
-    """The median spacing of the lines, Hz (the resolution of the data)."""
+    """The median spacing of the lines, Hz (the resolution of the data).
+
+    Parameters
+    ----------
+    f : ndarray, shape (n,)
+        Frequency lines, Hz, increasing.
+
+    Returns
+    -------
+    float
+        The median of ``diff(f)``, Hz; inf with fewer than 2 lines.
+    """
     return float(np.median(np.diff(f))) if f.size > 1 else float("inf")
 
 
@@ -251,7 +291,23 @@ def _choose(trials: list[_Trial]) -> _Trial:
 
 def delay_bound(d: FitLines) -> float:
     """The longest delay the data's phase allows: all of the unwrapped phase lag across the
-    band taken as delay, x1.5, and at least 2/fmax (seconds)."""
+    band taken as delay, x1.5, and at least 2/fmax (seconds).
+
+    The phase lag is the sum of the phase steps between neighbouring lines (each wrapped to
+    (-pi, pi]), so the lines must be dense enough that no step exceeds half a cycle.
+
+    Parameters
+    ----------
+    d : FitLines
+        The lines (Hz, increasing, at least one) and H on them.
+
+    Returns
+    -------
+    float
+        The upper bound of the delay search, s: ``max(2 / f[-1], 1.5 lag / (2 pi (f[-1] -
+        f[0])))`` with ``lag`` the phase lag in rad (a net phase lead counts as none);
+        ``2 / f[-1]`` for a single line.
+    """
     if d.f.size < 2:
         return 2.0 / float(d.f[-1])
     # the unwrapped phase from the wrapped steps between neighbouring lines
@@ -264,7 +320,24 @@ def delay_bound(d: FitLines) -> float:
 def minimum_phase(fit: RationalFit, d: FitLines) -> RationalFit:
     """``fit`` with its right-half-plane zeros reflected into the left half-plane (the same
     magnitude, less phase lag) and its gain refitted on ``d``: the model a delay, not zero
-    pairs, would have to account for the phase."""
+    pairs, would have to account for the phase.
+
+    Parameters
+    ----------
+    fit : RationalFit
+        A rational fit, its delay included.
+    d : FitLines
+        The lines the gain is refitted on (weighted least squares with weights ``d.w``, delay
+        included) and the quality computed on.
+
+    Returns
+    -------
+    RationalFit
+        ``fit`` itself when it has no zero with Re > 0; else a new fit with the reflected
+        zeros, the same poles, denominator, delay and method, the refitted gain and numerator,
+        and the quality on ``d`` (the other fields, e.g. notes and the order scan, are not
+        carried over).
+    """
     if not np.any(fit.zeros.real > 0):
         return fit
     zeros = np.where(fit.zeros.real > 0, -fit.zeros.real + 1j * fit.zeros.imag, fit.zeros)
@@ -603,7 +676,25 @@ def probe_holdout(train: FitLines, fit: RationalFit, validation: FitLines | None
                   ) -> float:
     """The held-out score of ``fit``'s structure (order, zeros, delay; warm-started from its
     poles) refitted on the fitting lines of ``train`` with ``train``'s weights: how another
-    weighting does at a structure already chosen, without a scan of its own."""
+    weighting does at a structure already chosen, without a scan of its own.
+
+    Parameters
+    ----------
+    train : FitLines
+        The lines and the weighting to probe; without ``validation`` the structure is refitted
+        on its even lines and scored on its odd ones.
+    fit : RationalFit
+        The chosen model whose numbers of poles and zeros, delay and poles (as the start) are
+        reused.
+    validation : FitLines, optional
+        Held-out lines of another record: then the refit uses every line of ``train``.
+
+    Returns
+    -------
+    float
+        The refit's held-out score (:func:`holdout_nrmse`), a fraction; inf when ``fit`` has
+        no poles or the fitting lines are fewer than its poles + zeros + 2.
+    """
     fit_set, val, _ = _split(train, validation)
     if fit.poles.size == 0 or fit_set.f.size < fit.poles.size + fit.zeros.size + 2:
         return float("inf")
