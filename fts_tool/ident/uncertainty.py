@@ -33,7 +33,33 @@ class RationalUncertainty:
 def partial_fractions(zeros: NDArray[np.complex128], poles: NDArray[np.complex128],
                       k: float, proper: bool) -> PoleResidue | None:
     """The zero-pole-gain model as poles, real residue coefficients and constant (simple
-    poles); None when two poles coincide (the residues are then not defined)."""
+    poles); None when two poles coincide (the residues are then not defined).
+
+    The poles are taken as the upper-half-plane ones (sorted by magnitude), their conjugates
+    and the real ones (sorted); the lower-half-plane poles given are only counted, not read,
+    so the set must be conjugate-symmetric.
+
+    Parameters
+    ----------
+    zeros : ndarray of complex
+        Zeros, rad/s; no more than there are poles.
+    poles : ndarray of complex
+        Poles, rad/s, conjugate-symmetric.
+    k : float
+        Gain of the zero-pole-gain form.
+    proper : bool
+        Whether the model has a constant term: with as many zeros as poles, ``d = k``; ignored
+        (``d = 0``) when there are fewer zeros. It should be True exactly when the numbers of
+        zeros and poles are equal, or the constant is lost.
+
+    Returns
+    -------
+    PoleResidue or None
+        ``poles`` in the basis order of :func:`~fts_tool.ident.vectfit.vf_basis`, coefficients
+        ``c`` (Re and Im of each upper pole's residue, then each real pole's), constant ``d``
+        and ``proper = d != 0``; None when the poles are not conjugate-symmetric in number or
+        two of them coincide (relative distance below 1e-9).
+    """
     up = poles[poles.imag > 0]
     up = up[np.argsort(np.abs(up))]
     re = np.sort(poles[poles.imag == 0].real) + 0j
@@ -84,7 +110,34 @@ def rational_uncertainty(freq_hz: NDArray[np.float64], h: NDArray[np.complex128]
     delay; propagated to the modes and the magnitude; None when singular.
 
     d M / d p = M / (s - p), d M / d z = -M / (s - z), d M / d log k = M: the family is
-    exactly the fitted one, whatever the relative degree."""
+    exactly the fitted one, whatever the relative degree.
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (m,)
+        Frequency lines, Hz.
+    h : ndarray of complex, shape (m,)
+        The measured FRF on those lines.
+    w : ndarray, shape (m,)
+        Weights 1/sigma of the fit's absolute error per line.
+    model : ndarray of complex, shape (m,)
+        The fitted model's response on those lines, delay included (the delay is not a
+        parameter here).
+    zeros : ndarray of complex
+        The model's zeros, rad/s (conjugate-symmetric).
+    poles : ndarray of complex
+        The model's poles, rad/s (conjugate-symmetric).
+
+    Returns
+    -------
+    RationalUncertainty or None
+        ``modes``: per upper pole, sorted by frequency, a dict with ``f_hz`` = |p|/2 pi,
+        ``zeta`` = -Re p/|p| and their 1-sigma standard deviations ``f_std_hz`` and
+        ``zeta_std``; ``mag_std_db``, the 1-sigma of 20 log10 |M| per line, dB, shape (m,);
+        ``scale``, the residual standard deviation s. None when there are no more real
+        equations (2 m) than parameters, the Jacobian is not finite, has a zero column or is
+        singular (smallest singular value below 1e-13 of the largest).
+    """
     s = 2j * np.pi * np.asarray(freq_hz, float)
     pole_cols, up = _pair_columns(s, poles, -1.0)
     zero_cols, _ = _pair_columns(s, zeros, 1.0)

@@ -50,7 +50,21 @@ def _sorted_poles(poles: NDArray[np.complex128]) -> NDArray[np.complex128]:
 
 def vf_basis(s: ArrayLike, poles: NDArray[np.complex128]) -> NDArray[np.complex128]:
     """Real-coefficient basis of the pole-residue form on the points ``s``: for each upper
-    pole a, 1/(s-a) + 1/(s-a*) and j/(s-a) - j/(s-a*); for each real pole 1/(s-a)."""
+    pole a, 1/(s-a) + 1/(s-a*) and j/(s-a) - j/(s-a*); for each real pole 1/(s-a).
+
+    Parameters
+    ----------
+    s : array_like of complex, shape (m,)
+        Points of the Laplace variable, rad/s (``2j * pi * f``).
+    poles : ndarray of complex
+        Conjugate-symmetric poles, rad/s; the upper-half-plane ones (in their given order) and
+        the real ones are used, the lower ones are implied.
+
+    Returns
+    -------
+    ndarray of complex, shape (m, 2 n_upper + n_real)
+        Two columns per upper pole (interleaved as above), then one per real pole.
+    """
     s = np.asarray(s, dtype=complex)
     up = poles[poles.imag > 0]
     re = poles[poles.imag == 0]
@@ -68,7 +82,21 @@ def vf_basis(s: ArrayLike, poles: NDArray[np.complex128]) -> NDArray[np.complex1
 
 def block_realisation(poles: NDArray[np.complex128]
                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(A, b) of the real block realisation with c^T (sI - A)^-1 b = vf_basis(s) @ c."""
+    """(A, b) of the real block realisation with c^T (sI - A)^-1 b = vf_basis(s) @ c.
+
+    Parameters
+    ----------
+    poles : ndarray of complex
+        Conjugate-symmetric poles, rad/s (upper-half-plane ones and real ones read, in the
+        order :func:`vf_basis` uses).
+
+    Returns
+    -------
+    A : ndarray, shape (n, n)
+        Block-diagonal: ``[[Re a, Im a], [-Im a, Re a]]`` per upper pole a, then the real poles.
+    b : ndarray, shape (n,)
+        2, 0 per pair block and 1 per real pole.
+    """
     up = poles[poles.imag > 0]
     re = poles[poles.imag == 0]
     n = 2 * up.size + re.size
@@ -88,7 +116,24 @@ def block_realisation(poles: NDArray[np.complex128]
 def start_poles(f: NDArray[np.float64], n_poles: int, spacing: str = "linear"
                 ) -> NDArray[np.complex128]:
     """Gustavsen's starting poles: pairs spread over the band with 1 % damping, and a real
-    pole at the band's geometric centre when ``n_poles`` is odd."""
+    pole at the band's geometric centre when ``n_poles`` is odd.
+
+    Parameters
+    ----------
+    f : ndarray, shape (n,)
+        Frequency lines, Hz, increasing (only f[0] and f[-1] are used).
+    n_poles : int
+        Number of poles: ``n_poles // 2`` pairs, plus a real pole when odd.
+    spacing : str, optional
+        ``"linear"``: the pairs' frequencies from f[0] + 1 % of the band to f[-1]; any other
+        value: logarithmic, from 1.05 f[0] (or the linear start if higher) to f[-1] / 1.05.
+
+    Returns
+    -------
+    ndarray of complex, shape (n_poles,)
+        Poles in rad/s, -0.01 w_k +/- j w_k: the upper ones, then their conjugates, then the
+        real pole -2 pi sqrt(max(f[0], 1e-3 f[-1]) f[-1]) if any.
+    """
     n_pairs = n_poles // 2
     lo, hi = f[0] + 0.01 * (f[-1] - f[0]), f[-1]
     grid = np.linspace(lo, hi, n_pairs) if spacing == "linear" else np.geomspace(
@@ -164,7 +209,20 @@ def _relocate(s: NDArray[np.complex128], H: NDArray[np.complex128], W: NDArray[n
 
 
 def conj_pairs_fast(z: NDArray[np.complex128]) -> NDArray[np.complex128]:
-    """Eigenvalues of a real matrix made exactly conjugate-symmetric (pairs by rounding)."""
+    """Eigenvalues of a real matrix made exactly conjugate-symmetric (pairs by rounding).
+
+    Parameters
+    ----------
+    z : ndarray of complex
+        Eigenvalues of a real matrix (conjugate-symmetric up to rounding).
+
+    Returns
+    -------
+    ndarray of complex
+        The upper-half-plane values (Im above 1e-9 of the magnitude), their exact conjugates,
+        then the real ones (smaller imaginary parts set to 0). The lower-half-plane values
+        given are dropped, so the size changes when ``z`` was not symmetric.
+    """
     tol = 1e-9 * np.maximum(np.abs(z), 1e-300)
     re = z[np.abs(z.imag) <= tol].real
     up = z[z.imag > tol]
@@ -174,7 +232,32 @@ def conj_pairs_fast(z: NDArray[np.complex128]) -> NDArray[np.complex128]:
 def residues(s: NDArray[np.complex128], h: NDArray[np.complex128], w: NDArray[np.float64],
              poles: NDArray[np.complex128], proper: bool, n_constraints: int = 0
              ) -> PoleResidue:
-    """Weighted least-squares residues (and constant) for fixed poles."""
+    """Weighted least-squares residues (and constant) for fixed poles.
+
+    Parameters
+    ----------
+    s : ndarray of complex, shape (m,)
+        Points of the Laplace variable, rad/s (``2j * pi * f``, increasing).
+    h : ndarray of complex, shape (m,)
+        The response on those points.
+    w : ndarray, shape (m,)
+        Weight of the absolute error per point.
+    poles : ndarray of complex
+        Fixed, conjugate-symmetric poles, rad/s, in the basis order (upper ones, their
+        conjugates, real ones).
+    proper : bool
+        Whether the model has a constant term d (as many zeros as poles).
+    n_constraints : int, optional
+        For a strictly proper model, the number of Markov-parameter constraints
+        c^T A^k b = 0, k < ``n_constraints`` (relative degree ``n_constraints + 1``), with A
+        scaled by sqrt(|s[0] s[-1]|); ignored when ``proper``.
+
+    Returns
+    -------
+    PoleResidue
+        ``poles``, the real coefficients ``c`` on :func:`vf_basis`, ``d`` (0 unless ``proper``)
+        and the constraints applied.
+    """
     phi = vf_basis(s, poles)
     wn = float(np.sqrt(np.abs(s[0] * s[-1]))) or 1.0
     N = _constraint_basis(poles, n_constraints, wn) if not proper else None
@@ -196,7 +279,26 @@ def residues(s: NDArray[np.complex128], h: NDArray[np.complex128], w: NDArray[np
 
 def pole_residue_zpk(pr: PoleResidue, s_ref: NDArray[np.complex128]
                      ) -> tuple[NDArray[np.complex128], float]:
-    """Zeros (eigenvalues of the block realisation) and the gain k of the same model."""
+    """Zeros (eigenvalues of the block realisation) and the gain k of the same model.
+
+    The zeros are the finite generalised eigenvalues of the system pencil, the smallest in
+    magnitude kept (n for a proper model, n - 1 - ``n_constraints`` otherwise).
+
+    Parameters
+    ----------
+    pr : PoleResidue
+        The pole-residue model.
+    s_ref : ndarray of complex
+        Points of the Laplace variable, rad/s, on which the gain is fitted.
+
+    Returns
+    -------
+    zeros : ndarray of complex
+        The zeros, rad/s, conjugate-symmetric (:func:`conj_pairs_fast`).
+    k : float
+        The real gain that makes ``k prod(s - z) / prod(s - p)`` the least-squares
+        (unweighted) match of ``pr.response`` on ``s_ref``.
+    """
     from scipy.linalg import eigvals
 
     A, b = block_realisation(pr.poles)
@@ -239,7 +341,29 @@ def fit_from_poles(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
                    w: NDArray[np.float64], poles: NDArray[np.complex128], n_zeros: int
                    ) -> RationalFit:
     """The weighted least-squares residues of fixed ``poles`` (no relocation) and the model's
-    zero-pole-gain form, with ``n_zeros`` zeros (``len(poles)`` for a constant term)."""
+    zero-pole-gain form, with ``n_zeros`` zeros (``len(poles)`` for a constant term).
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (m,)
+        Frequency lines, Hz, increasing.
+    h : ndarray of complex, shape (m,)
+        The response on those lines (its delay, if any, already taken out).
+    w : ndarray, shape (m,)
+        Weight of the absolute error per line (1/sigma; normalised to a largest of 1).
+    poles : ndarray of complex
+        Fixed poles, rad/s, conjugate-symmetric (a lower-half-plane pole is taken as the
+        conjugate of an upper one).
+    n_zeros : int
+        Number of zeros: ``len(poles)`` gives a constant term, fewer impose the relative
+        degree ``len(poles) - n_zeros``.
+
+    Returns
+    -------
+    RationalFit
+        Zeros, poles (rad/s), gain, polynomials, no delay, the quality of the zero-pole-gain
+        form against ``h``, method ``"vector-fitting"``, and the pole-residue form.
+    """
     f = np.asarray(freq_hz, float)
     s = 2j * np.pi * f
     n_p = poles.size
@@ -306,6 +430,42 @@ def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
     spread linearly over the band (Gustavsen's advice for lightly damped responses) or
     logarithmically, with 1 % damping, or are ``poles0`` (a warm start); the relocation stops
     early once the poles move by less than 1e-7 of their size.
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (m,)
+        Frequency lines, Hz, increasing.
+    h : ndarray of complex, shape (m,)
+        The response on those lines (no delay is fitted).
+    weights : ndarray, shape (m,), optional
+        Weight of the absolute error per line (1/sigma); None: ones. Normalised to a largest
+        of 1.
+    n_pairs : int, optional
+        Number of complex pole pairs, used when ``n_poles`` is None (2 ``n_pairs`` poles).
+    n_poles : int, optional
+        Number of poles; takes precedence over ``n_pairs``. With neither (or 0): 2.
+    n_zeros : int, optional
+        Number of zeros, at most the number of poles; default from ``proper``, else
+        ``n_poles - 1``.
+    iterations : int, optional
+        Most pole relocations.
+    proper : bool, optional
+        Used only when ``n_zeros`` is None: True gives as many zeros as poles (a constant
+        term), False one fewer.
+    relative : bool, optional
+        Divide the weights by |H| (a relative error); |H| must then be non-zero on every line.
+    spacing : str, optional
+        Spacing of the starting poles, ``"linear"`` or logarithmic (any other value; see
+        :func:`start_poles`). Ignored with ``poles0``.
+    poles0 : ndarray of complex, optional
+        Starting poles, rad/s, conjugate-symmetric (a warm start).
+
+    Returns
+    -------
+    RationalFit
+        Zeros, poles (rad/s; each relocation reflects unstable ones into the left
+        half-plane), gain, polynomials, no delay, the quality of the zero-pole-gain form
+        against ``h``, method ``"vector-fitting"``, and the pole-residue form.
     """
     f = np.asarray(freq_hz, float)
     s = 2j * np.pi * f
