@@ -43,7 +43,21 @@ __all__ = [
 
 
 def model_tf(model: PlantModel) -> Tf:
-    """A parametric plant model (rational, fts3 or zero-pole-gain) with its delay."""
+    """A parametric plant model (rational, fts3 or zero-pole-gain) with its delay.
+
+    Parameters
+    ----------
+    model : PlantModel
+        The plant artefact's ``model``. When it has a ``zpk`` form, that form is used (its
+        ``num``/``den`` are then for information only); otherwise ``num``/``den``, descending
+        powers of s (for ``fts3`` they are derived from its Eq. 8 parameters).
+
+    Returns
+    -------
+    Tf
+        P(s), s in rad/s, SI units of the plant's signals, with the delay ``model.delay_s``
+        (s; the hold's ``hold_delay_s`` included).
+    """
     zpk = getattr(model, "zpk", None)
     if zpk is not None:
         zeros = np.asarray(zpk.zeros_re) + 1j * np.asarray(zpk.zeros_im)
@@ -103,12 +117,37 @@ def plant_model(plant: Plant) -> Tf:
 
 
 def block_model(block: Any) -> Tf:
-    """Any artefact block with ``num``/``den`` lists as a delay-free :class:`Tf`."""
+    """Any artefact block with ``num``/``den`` lists as a delay-free :class:`Tf`.
+
+    Parameters
+    ----------
+    block : Any
+        An object with ``num`` and ``den`` sequences of float, descending powers of s (a
+        controller artefact's ``feedback``, ``feedforward``, or its DOB's ``q`` or
+        ``q_inverse_plant``).
+
+    Returns
+    -------
+    Tf
+        num(s)/den(s) with no delay.
+    """
     return Tf(np.asarray(block.num, float), np.asarray(block.den, float))
 
 
 def feedback_model(controller: Controller) -> Tf:
-    """The feedback controller C(s) of a controller artefact."""
+    """The feedback controller C(s) of a controller artefact.
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact; its ``feedback`` block is used (a DOB, feedforward or
+        discrete blocks are not included).
+
+    Returns
+    -------
+    Tf
+        The continuous, delay-free C(s), plant input units per plant output unit (e.g. V/m).
+    """
     return block_model(controller.feedback)
 
 
@@ -154,13 +193,47 @@ def controller_tf(controller: Controller) -> control.TransferFunction:
 
 
 def single_dof(p: PhysicalParams) -> SingleDof:
-    """The artefact's physical parameters as :class:`fts_tool.lti.SingleDof`."""
+    """The artefact's physical parameters as :class:`fts_tool.lti.SingleDof`.
+
+    Parameters
+    ----------
+    p : PhysicalParams
+        The plant artefact's ``physical`` section (IFF paper Sec. 2).
+
+    Returns
+    -------
+    SingleDof
+        Mass (kg), flexure and actuator stiffness (N/m), damping (N s/m).
+    """
     return SingleDof(p.mass_kg, p.flexure_stiffness_n_per_m, p.actuator_stiffness_n_per_m,
                      p.damping_n_s_per_m)
 
 
 def force_loop_plant(plant: Plant) -> ForceLoopPlant:
-    """Position and force channels of an IFF plant (physical, or model + force_model)."""
+    """Position and force channels of an IFF plant (physical, or model + force_model).
+
+    Physical parameters, when present, take precedence (the single-DOF plant of
+    :func:`fts_tool.lti.single_dof_plant`); otherwise the position ``model`` and the
+    collocated ``force_model``, whose zeros and poles must interlace.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant artefact with ``physical`` parameters, or both ``model`` and ``force_model``.
+
+    Returns
+    -------
+    ForceLoopPlant
+        The position channel G_d and the collocated force channel G_f, sharing the input;
+        ``physical`` set only when it came from physical parameters.
+
+    Raises
+    ------
+    InputError
+        No physical parameters and not both models; either model has a non-zero delay; or
+        the force channel's zeros and poles do not interlace
+        (:func:`fts_tool.lti.check_interlacing`).
+    """
     if plant.physical is not None:
         return single_dof_plant(single_dof(plant.physical))
     if plant.model is None or plant.force_model is None:
@@ -176,7 +249,25 @@ def force_loop_plant(plant: Plant) -> ForceLoopPlant:
 
 def repetitive_filters(controller: Controller) -> RepetitiveFilters:
     """The plug-in repetitive controller of a controller artefact as
-    :class:`fts_tool.lti.RepetitiveFilters` (an error if it has none)."""
+    :class:`fts_tool.lti.RepetitiveFilters` (an error if it has none).
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact with a ``repetitive`` design and ``discrete`` blocks (whose
+        ``sample_rate_hz`` is the repetitive controller's rate).
+
+    Returns
+    -------
+    RepetitiveFilters
+        The sample rate (Hz), period N (samples), Q, interpolation and learning taps, the
+        learning filter's lead (samples) and gain k.
+
+    Raises
+    ------
+    InputError
+        The controller has no ``repetitive`` design or no ``discrete`` blocks.
+    """
     rc = controller.repetitive
     if rc is None or controller.discrete is None:
         raise InputError("expected a repetitive controller ('repetitive') and discrete blocks",

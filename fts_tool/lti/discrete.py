@@ -176,6 +176,27 @@ def zpk_sections(zeros: ArrayLike, poles: ArrayLike, gain: float) -> Array:
     zeros (a strictly proper block delays; ``scipy.signal.zpk2sos`` would instead pad zeros
     at z = 0, i.e. advance it by a sample for every missing zero). The gain is in the first
     section.
+
+    Parameters
+    ----------
+    zeros : (nz,) array_like of complex
+        The zeros z_i in the z-plane; complex ones in conjugate pairs.
+    poles : (np,) array_like of complex
+        The poles p_i in the z-plane, conjugate pairs; ``np >= nz``.
+    gain : float
+        k, the leading-coefficient gain (multiplies b0, b1, b2 of the first section).
+
+    Returns
+    -------
+    (n_sections, 6) ndarray of float
+        Rows [b0, b1, b2, 1, a1, a2], each (b0 z^2 + b1 z + b2)/(z^2 + a1 z + a2); one
+        section per real pole factor (ceil(np/2) rows), or the single row
+        [k, 0, 0, 1, 0, 0] when there are no poles.
+
+    Raises
+    ------
+    InputError
+        More zeros than poles (an improper block).
     """
     zr, pr = np.asarray(zeros, complex), np.asarray(poles, complex)
     if zr.size > pr.size:
@@ -283,6 +304,23 @@ def cascade_realise(tf: Tf) -> StateSpace:
     (:func:`fts_tool.lti.zoh_plant`) keeps its digits: on double and triple integrators
     with lightly damped modes its response agrees with an independent one to 1e-10
     (``tests/lti/test_zoh_exact.py``).
+
+    Parameters
+    ----------
+    tf : Tf
+        A proper continuous transfer function (s in rad/s); its delay is left out.
+
+    Returns
+    -------
+    StateSpace
+        Continuous (``dt = 0``) A (n, n), B (n,), C (n,), D, n the number of poles; A is
+        block lower triangular (one block per section), and the leftover gain multiplies C
+        and D. No states for a static gain.
+
+    Raises
+    ------
+    InputError
+        ``tf`` is improper (numerator degree above the denominator's).
     """
     if tf.relative_degree < 0:
         raise InputError("expected a proper transfer function (numerator degree <= "

@@ -27,6 +27,34 @@ def with_nyquist_crossing(margins: Margins, loop_at_nyquist: complex, nyquist_ra
     The reported gain margin is re-chosen among all crossings (the one nearest 0 dB, as
     :func:`fts_tool.lti.loop_margins` chooses it). A crossing already found within ``rtol``
     of ``nyquist_rad_s`` is not added twice.
+
+    The edge point always enters the stability margin min |1 + L| (and so the peak
+    sensitivity 1/min |1 + L|) and the peak complementary sensitivity |L|/|1 + L| when it is
+    worse than the grid's; it is added as a phase crossing only when L(e^{j pi}) is finite,
+    non-zero, negative real (imaginary part within 1e-6 of its magnitude).
+
+    Parameters
+    ----------
+    margins : Margins
+        The margins found on a grid that stops below the Nyquist frequency
+        (:func:`fts_tool.lti.loop_margins`).
+    loop_at_nyquist : complex
+        The sampled loop's value L(e^{j pi}) at the Nyquist frequency (real for real
+        coefficients up to rounding). A non-finite value leaves ``margins`` unchanged.
+    nyquist_rad_s : float
+        The Nyquist frequency pi/T, rad/s.
+    rtol : float
+        Relative tolerance on ``nyquist_rad_s`` within which an existing phase crossover is
+        taken to be this one.
+
+    Returns
+    -------
+    Margins
+        A copy of ``margins`` with the edge point's ``stability_margin``,
+        ``peak_sensitivity`` and ``peak_complementary`` where they are worse, and, for a
+        negative real L(e^{j pi}), the gain margin 1/|L(e^{j pi})| appended to
+        ``gain_margins`` (its frequency to ``phase_crossovers_rad_s``) and ``gain_margin``,
+        ``gm_frequency_rad_s`` re-chosen as the crossing with |log gm| smallest.
     """
     val = complex(loop_at_nyquist)
     mag = abs(val)

@@ -349,6 +349,29 @@ def sampled_nyquist_count(loop_fn: Callable[[Array], CArray], omega: Array,
     |1 + L - 1| < 1 and its angle step is the principal one, however fast the delay's phase
     winds there (a 1000-sample delay winds 500 times up to pi/T).
 
+    Parameters
+    ----------
+    loop_fn : callable
+        L_d(e^{j w T}) for an array of w (rad/s), e.g. the loop of a controller and a
+        :class:`PlantView` with its computation delay.
+    omega : (n,) ndarray of float
+        The starting grid, rad/s, increasing; points at or above the Nyquist frequency are
+        dropped, and 400 log-spaced points up to just below it are added.
+    nyquist_rad_s : float
+        pi/T, rad/s: the contour runs up to (1 - 1e-9) of it.
+    open_loop_unstable : int
+        Open-loop poles outside the unit circle (plant and controller).
+    origin_poles : int
+        Open-loop poles at z = 1 (integrators); the grid is extended downwards (by decades,
+        up to 12) until |L| >= 1e4 at its bottom.
+    max_points : int
+        The refinement stops once the grid has more points than this.
+
+    Returns
+    -------
+    int
+        The number of closed-loop poles outside the unit circle (0: stable).
+
     Raises
     ------
     InputError
@@ -510,6 +533,13 @@ def check_frf_asymptote(view: PlantView) -> None:
     their magnitude slope more than 0.5 from -n (over a quarter decade at most), or their
     phase more than 45 deg from -n 90 deg (mod 180). The Nyquist count closes the contour
     below the lowest line with that asymptote (:func:`_frf_closed_contour`).
+
+    Parameters
+    ----------
+    view : PlantView
+        A view of a measured FRF (``freq_hz`` set, increasing); its ``integrators`` are the
+        declared poles at s = 0, n. Its ``response`` is read at the lowest line and at the
+        last line within a quarter decade of it (the second line at least).
 
     Raises
     ------

@@ -341,7 +341,26 @@ def loop_response(controller: DTf, plant: ZohPlant | CArray, omega: ArrayLike,
 def dtf_state_space(block: DTf) -> StateSpace:
     """A discrete transfer function as a state space: controllable canonical form, or for
     second-order sections (:class:`~fts_tool.lti.discrete.SosDTf`) the series connection of
-    the sections' own forms."""
+    the sections' own forms.
+
+    Parameters
+    ----------
+    block : DTf
+        A proper discrete block (an :class:`~fts_tool.lti.discrete.SosDTf` is realised
+        section by section).
+
+    Returns
+    -------
+    StateSpace
+        Discrete A (n, n), B (n,), C (n,), D with the block's ``dt``; no states for a
+        static gain.
+
+    Raises
+    ------
+    InputError
+        The block (or one of its sections) is improper: its numerator, leading zeros
+        trimmed, is longer than its denominator.
+    """
     from scipy.signal import tf2ss
 
     if isinstance(block, SosDTf):
@@ -380,6 +399,26 @@ def zoh_state_space(p: ZohPlant) -> tuple[Array, Array, Array, float]:
     """The plant with its delay line as one state space: input u[k], output y[k].
 
     States: the plant's x and the delayed inputs u[k-1] ... u[k-d-1]. Returns (A, B, C, D).
+
+    Parameters
+    ----------
+    p : ZohPlant
+        The exact ZOH plant, of ``p.order`` = n states and ``p.delay_samples`` = d.
+
+    Returns
+    -------
+    A : (n + d + 1, n + d + 1) ndarray of float
+        The state matrix: Phi on the plant's states, Gamma0/Gamma1 from the buffered
+        inputs u[k-d]/u[k-d-1], and a shift register for the buffer.
+    B : (n + d + 1,) ndarray of float
+        The input vector: u[k] enters the first buffer entry (and Gamma0 the plant's states
+        directly when d = 0).
+    C : (n + d + 1,) ndarray of float
+        The output row: ``p.c`` on the plant's states, plus ``p.d_direct`` on the buffered
+        input it multiplies.
+    D : float
+        The direct feed-through: ``p.d_direct`` when there is no delay at all (d = 0 and
+        theta = 0), else 0.
     """
     n, d = p.order, p.delay_samples
     q = d + 1  # buffer of u[k-1] .. u[k-d-1]
@@ -420,6 +459,28 @@ def controller_state_space(c: DTf | Tf, q: DTf | Tf | None = None,
     polynomials to a high order whose roots, rounded, may leave the unit circle.
 
     Blocks are discrete (:class:`DTf`) or continuous (:class:`Tf`); all of one kind.
+
+    Parameters
+    ----------
+    c : DTf or Tf
+        The feedback controller C (a continuous one is realised without its delay).
+    q : DTf or Tf, optional
+        The DOB's low-pass Q, fed the computed command u. None (or ``q_inverse_plant``
+        None): no DOB, the state space of ``c`` alone.
+    q_inverse_plant : DTf or Tf, optional
+        The DOB's Q/P_m, fed the measured output (here -e); None: no DOB.
+
+    Returns
+    -------
+    StateSpace
+        From e to u: states (x_C, x_Qi, x_Q) in that order, with the ``dt`` of ``c``'s
+        realisation (0 for continuous blocks).
+
+    Raises
+    ------
+    InputError
+        Q has unit feed-through (|1 - D_Q| < 1e-12), so u is undefined; or a block is
+        improper (:func:`dtf_state_space`, :func:`~fts_tool.lti.discrete.cascade_realise`).
     """
     parts = [c] if q is None or q_inverse_plant is None else [c, q_inverse_plant, q]
     sss = [dtf_state_space(b) if isinstance(b, DTf) else cascade_realise(b.without_delay())
@@ -447,7 +508,40 @@ def controller_state_space(c: DTf | Tf, q: DTf | Tf | None = None,
 def feedback_matrix(ap: Array, bp: Array, cp: Array, dp: float, k: StateSpace,
                     computation_delay_samples: int = 0) -> Array:
     """The state matrix of the unity-feedback loop u = K z^{-m} (r - y), y = P u (r = 0):
-    discrete with m samples of delay, or continuous (m = 0) for continuous matrices."""
+    discrete with m samples of delay, or continuous (m = 0) for continuous matrices.
+
+    With m = 0 the algebraic loop through the feed-throughs, u = C_K x_K - D_K (C_P x + D_P u),
+    is solved for u (the same matrix serves a discrete loop without computation delay); with
+    m > 0 the delay line w_1 ... w_m holds the controller's past outputs and u[k] = w_m[k].
+
+    Parameters
+    ----------
+    ap : (n, n) ndarray of float
+        The plant's state matrix (e.g. :func:`zoh_state_space`'s A).
+    bp : (n,) ndarray of float
+        The plant's input vector.
+    cp : (n,) ndarray of float
+        The plant's output row.
+    dp : float
+        The plant's direct feed-through.
+    k : StateSpace
+        The controller from e = r - y to u (:func:`controller_state_space`), of nc states.
+    computation_delay_samples : int
+        m, whole samples between computing the command and applying it (0 for a continuous
+        loop).
+
+    Returns
+    -------
+    (n + nc + m, n + nc + m) ndarray of float
+        The closed loop's state matrix, states (plant, controller, delay line); the loop is
+        stable when its eigenvalues are inside the unit circle (discrete) or in the open
+        left half-plane (continuous).
+
+    Raises
+    ------
+    InputError
+        m = 0 and 1 + D_K D_P = 0 (|.| < 1e-12): the algebraic loop has no solution.
+    """
     m = computation_delay_samples
     nc, npl = k.A.shape[0], ap.shape[0]
     A = np.zeros((npl + nc + m, npl + nc + m))
