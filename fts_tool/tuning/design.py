@@ -288,7 +288,30 @@ def _resolved(dp: DesignPlant, c: Tf | DTf) -> bool:
 
 def evaluate(problem: Problem, rho: Array, *, strict: bool = True) -> Evaluation:
     """Check ``rho`` on every plant's exact loop: ``strict``, against what a design must meet
-    (:meth:`Problem.design_specs`); else against the specs as given (to the rounding)."""
+    (:meth:`Problem.design_specs`); else against the specs as given (to the rounding).
+
+    Each plant's check grid may be extended first (by decades, see
+    :meth:`DesignPlant.extend`) until |L| is small at its top and large at its bottom; the
+    plants' grids are modified in place.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem: structure, plants (views, specs, check grids) and bounds.
+    rho : (n_params,) ndarray of float
+        The structure's parameters, unscaled (C = ``problem.structure.tf(rho)``; not the
+        LP's scaled variables, which are ``rho * problem.scale``).
+    strict : bool
+        True: against the specs backed off by :data:`BACK_OFF` times
+        ``problem.accept_times``; False: against the specs less :data:`ROUNDING`.
+
+    Returns
+    -------
+    Evaluation
+        ``rho``, one :class:`~fts_tool.lti.LoopResult` per plant (margins, stability,
+        violations), whether |C| <= ``max_controller_gain`` holds, ``strict``, and whether
+        every check grid reaches where the loop gain is small.
+    """
     results, resolved = [], True
     for dp in problem.plants:
         c = problem.controller(rho, dp.view)
@@ -301,7 +324,23 @@ def evaluate(problem: Problem, rho: Array, *, strict: bool = True) -> Evaluation
 
 def gain_bound_grid(problem: Problem, grid: Array) -> Array:
     """Where |C| <= Ku is imposed: ``grid`` above the bound's frequency and on to where C has
-    settled (four decades beyond, or the Nyquist frequency of a sampled loop)."""
+    settled (four decades beyond, or the Nyquist frequency of a sampled loop).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem; its ``controller_gain_above_rad_s`` (None: 0) and its first
+        plant's view (for the Nyquist frequency) are used.
+    grid : (n,) ndarray of float
+        A grid, rad/s, increasing (a design or check grid).
+
+    Returns
+    -------
+    (m,) ndarray of float
+        The points of ``grid`` at or above the bound's frequency, then 200 log-spaced points
+        from max(grid[-1], that frequency) up to 1e4 times it or 0.9999 of the Nyquist
+        frequency, rad/s; never empty (a single point at the end of that tail at worst).
+    """
     dp = problem.plants[0]
     above = problem.controller_gain_above_rad_s or 0.0
     top = max(float(grid[-1]), above)
@@ -396,11 +435,31 @@ def lp_stage(problem: Problem, *, explain: bool = True) -> Stage:
     breaks between grid points and the LP solved again. ``explain=False``: an infeasible LP
     is not diagnosed (a probe whose failure the caller handles).
 
+    The LP maximises the integral gain subject to the margin lines of Eq. 11 on every
+    plant's design grid (and the |S| <= Ms tangent rows, iterated up to
+    ``MAX_CCP_ITERATIONS`` times, and the |C| <= Ku polygon when those bounds are set). The
+    plants' design grids are refined in place.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (structure, plants with specs and grids, bounds).
+    explain : bool
+        True: an infeasible LP is diagnosed (the constraints that conflict are named in
+        the error); False: it is refused without the diagnosis.
+
+    Returns
+    -------
+    Stage
+        The exact evaluation of the design, the number of LP rounds (refinements + 1), of
+        grid refinements, the wall-clock time (s), and the solver's status, iteration count
+        and name.
+
     Raises
     ------
     InfeasibleError
-        The LP is infeasible, or its design still breaks a spec (named) after
-        :data:`MAX_GRID_REFINEMENTS` refinements.
+        The LP is infeasible, its optimum has a non-positive integral gain, or its design
+        still breaks a spec (named) after :data:`MAX_GRID_REFINEMENTS` refinements.
     """
     t0 = time.perf_counter()
     objective = _objective(problem)

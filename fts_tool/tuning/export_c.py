@@ -26,6 +26,27 @@ def controller_c_header(controller: Controller, guard: str = "FTS_CONTROLLER_H")
     (Direct Form II transposed, one section after another). A plug-in repetitive controller
     (``controller.repetitive``) adds its delay line, Q, L and ``fts_rc_step()``
     (:func:`repetitive_c`).
+
+    Block names are upper-cased with every character outside [A-Za-z0-9_] replaced by ``_``
+    (``fts_NAME_step()`` uses them lower-cased); coefficients are printed with 17
+    significant digits, so the doubles round-trip exactly.
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact with ``discrete`` blocks (and optionally ``repetitive``).
+    guard : str
+        The include-guard macro name (used as given, not checked to be a C identifier).
+
+    Returns
+    -------
+    str
+        The header's text, newline-terminated.
+
+    Raises
+    ------
+    InputError
+        The controller has no ``discrete`` blocks.
     """
     if controller.discrete is None:
         raise InputError("the controller has no 'discrete' blocks to export", where="${controller}")
@@ -90,6 +111,20 @@ def repetitive_c(controller: Controller) -> list[str]:
     v = w + k L e, the last errors and the last corrections, in ring buffers; each sample
     ``fts_rc_step(&s, e)`` takes the measured error e = r - y and returns w, which the loop
     adds to the reference its feedback and feedforward see.
+
+    Parameters
+    ----------
+    controller : Controller
+        A controller artefact with a ``repetitive`` design and ``discrete`` blocks (an
+        ``AssertionError`` without ``repetitive``; an ``InputError`` from
+        :func:`fts_tool.systems.repetitive_filters` without ``discrete``).
+
+    Returns
+    -------
+    list of str
+        The header lines (without newlines): the comments, the ``FTS_RC_*`` macros, the
+        tap arrays ``fts_rc_g`` (Q times the fractional delay) and ``fts_rc_l`` (L), the
+        state type ``fts_rc_state`` and ``fts_rc_step()``.
     """
     from ..systems import repetitive_filters
 

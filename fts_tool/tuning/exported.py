@@ -58,6 +58,32 @@ def exported_loop_warnings(problem: Problem, discrete: DiscreteController, hold_
     """For a continuous design: what its exported blocks break on every plant's sampled loop
     (module doc); ``[]`` when they meet the specs.
 
+    Every plant with a model or an FRF is checked (an FRF's lines below 0.999 of the
+    Nyquist frequency), on a grid from min(f_c, 1 Hz)/500 to the Nyquist frequency: the
+    feedback loop against the plant's gain margin, phase margin and crossover specs, and,
+    when the blocks have a DOB, the loop at the plant input with it against the margins.
+    The sampled views carry no computation delay.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (its plants, labels and specs).
+    discrete : DiscreteController
+        The exported blocks (``feedback``, and ``dob_q`` with ``dob_q_inverse_plant`` for a
+        DOB), run as their second-order sections at ``discrete.sample_rate_hz``.
+    hold_s : float
+        The part of each model's delay that is the hold of the data it was identified from,
+        s (at most the model's delay is taken out before the exact ZOH adds its own).
+    accept_dob : bool
+        True: an unstable DOB loop is a warning, not an error.
+
+    Returns
+    -------
+    list of str
+        One warning per loop that breaks its specs (or is unstable and accepted), and one per
+        plant whose sampled model could not be built (e.g. a delay longer than a sampled
+        model holds); empty when every checked loop meets its specs.
+
     Raises
     ------
     InfeasibleError
@@ -109,7 +135,26 @@ def exported_loop_warnings(problem: Problem, discrete: DiscreteController, hold_
 def feedforward_departure(ff: Tf, discrete: DiscreteController, frequency_hz: float,
                           method: str) -> str | None:
     """A warning when the exported feedforward departs from F_c at ``frequency_hz`` by more
-    than :data:`FF_DEPARTURE_TOL` (module doc), else None."""
+    than :data:`FF_DEPARTURE_TOL` (module doc), else None.
+
+    Parameters
+    ----------
+    ff : Tf
+        The continuous feedforward F_c = Q_c/P_m.
+    discrete : DiscreteController
+        The exported blocks; without a ``feedforward`` block there is nothing to compare.
+    frequency_hz : float
+        The tracking frequency, Hz; outside (0, Nyquist) nothing is compared.
+    method : str
+        The discretisation method (``"zoh"`` adds the explanation of a held step response
+        to the warning); only the text depends on it.
+
+    Returns
+    -------
+    str or None
+        The warning (the ratio F_d/F_c in magnitude and phase, deg), or None when
+        |F_d - F_c|/|F_c| <= :data:`FF_DEPARTURE_TOL` or nothing is compared.
+    """
     fs = discrete.sample_rate_hz
     if "feedforward" not in discrete.blocks or not 0 < frequency_hz < fs / 2:
         return None

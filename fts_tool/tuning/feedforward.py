@@ -23,7 +23,23 @@ class FeedforwardParts:
 
 
 def design_feedforward(pm: Tf, cutoff_hz: float) -> FeedforwardParts:
-    """Q_c a Butterworth of order = relative degree of P_m (at least 1), so F_c is proper."""
+    """Q_c a Butterworth of order = relative degree of P_m (at least 1), so F_c is proper.
+
+    Parameters
+    ----------
+    pm : Tf
+        The nominal plant P_m(s) that F_c inverts (minimum phase for a stable F_c; not
+        checked here).
+    cutoff_hz : float
+        Q_c's -3 dB frequency, Hz.
+
+    Returns
+    -------
+    FeedforwardParts
+        Q_c(s) (unit DC gain), F_c = Q_c/P_m in product form (:func:`fts_tool.tuning.dob.q_over`;
+        reference units to plant input units, e.g. V/m), and the artefact record with F_c's
+        expanded num/den.
+    """
     order = max(pm.relative_degree, 1)
     qc = butterworth(order, 2 * np.pi * cutoff_hz)
     f = q_over(qc, pm)  # Q_c/P_m in product form

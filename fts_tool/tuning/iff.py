@@ -105,7 +105,28 @@ class IffResult:
 
 def max_damping_gain(plant: ForceLoopPlant, beta: float) -> tuple[float, float]:
     """Root-locus optimum: the gain K maximising the damping of the first mode of the damping
-    loop, for a given beta. Returns (K, damping)."""
+    loop, for a given beta. Returns (K, damping).
+
+    K is first searched on 241 log-spaced gains from 1e-3 to 1e3 times w_n =
+    sqrt(|D_f(0)/d_0|), d_0 the leading coefficient of the force channel's denominator (the
+    natural frequency for one mode; for several, the product of their natural frequencies),
+    then refined by a bounded scalar search between the neighbours of the best grid gain.
+
+    Parameters
+    ----------
+    plant : ForceLoopPlant
+        The position and collocated force channels.
+    beta : float
+        The damping loop's feed-through beta (units of the force channel's gain, e.g. N/m
+        for the physical model).
+
+    Returns
+    -------
+    K : float
+        The damping gain of maximum first-mode damping, rad/s.
+    damping : float
+        That damping zeta of the first mode (:func:`fts_tool.lti.first_mode_damping`).
+    """
     from scipy.optimize import minimize_scalar
 
     df = plant.force.den

@@ -15,6 +15,18 @@ def ciff_closed_form(p: SingleDof) -> dict[str, float]:
 
     (The tracking loop's stability bound, Eq. 25, is evaluated in ``tuning.iff._integral``: as
     printed it is K_a times too large; see the comment there and docs/reproduction.md.)
+
+    Parameters
+    ----------
+    p : SingleDof
+        Mass (kg), flexure and actuator stiffness (N/m); the damping c_f is not used.
+
+    Returns
+    -------
+    dict of str to float
+        ``pole_rad_s`` w_1 = sqrt((K_a + k_f)/M) and ``zero_rad_s`` z_1 = sqrt(k_f/M), rad/s;
+        ``damping_max`` (w_1 - z_1)/(2 z_1), dimensionless; ``gain`` w_1 sqrt(w_1/z_1), the
+        integral-force-feedback gain that reaches it, rad/s.
     """
     w1 = math.sqrt(p.stiffness_n_per_m / p.mass_kg)
     z1 = math.sqrt(p.flexure_stiffness_n_per_m / p.mass_kg)
@@ -23,14 +35,43 @@ def ciff_closed_form(p: SingleDof) -> dict[str, float]:
 
 
 def beta_for_damping(p: SingleDof, damping: float) -> float:
-    """Eq. 17: beta = -K_a + K_a v (2 zeta_d + 1)^2 / (4 zeta_d (1 + zeta_d)), v = K_a/k."""
+    """Eq. 17: beta = -K_a + K_a v (2 zeta_d + 1)^2 / (4 zeta_d (1 + zeta_d)), v = K_a/k.
+
+    Parameters
+    ----------
+    p : SingleDof
+        Flexure and actuator stiffness, N/m (k = K_a + k_f).
+    damping : float
+        zeta_d, the maximum damping wanted (> 0), dimensionless.
+
+    Returns
+    -------
+    float
+        beta, N/m: the high-pass parameter of the modified IFF whose maximum damping
+        (Eq. 14) is ``damping``.
+    """
     ka = p.actuator_stiffness_n_per_m
     v = ka / p.stiffness_n_per_m
     return -ka + ka * v * (2 * damping + 1) ** 2 / (4 * damping * (1 + damping))
 
 
 def oiff_closed_form(p: SingleDof, beta: float) -> dict[str, float]:
-    """Eq. 13 zero, Eq. 14 maximum damping and Eq. 16 gain for a given beta."""
+    """Eq. 13 zero, Eq. 14 maximum damping and Eq. 16 gain for a given beta.
+
+    Parameters
+    ----------
+    p : SingleDof
+        Mass (kg), flexure and actuator stiffness (N/m); the damping c_f is not used.
+    beta : float
+        The modified IFF's parameter beta, N/m (K_a + beta > 0).
+
+    Returns
+    -------
+    dict of str to float
+        ``beta`` as given; ``zero_rad_s`` the zero z_h = w_1 sqrt(1 - K_a^2/((K_a + beta) k))
+        and ``pole_rad_s`` w_1 = sqrt(k/M), rad/s; ``damping_max`` (w_1 - z_h)/(2 z_h);
+        ``gain`` w_1 sqrt(w_1/z_h), rad/s.
+    """
     ka = p.actuator_stiffness_n_per_m
     k = p.stiffness_n_per_m
     w1 = math.sqrt(k / p.mass_kg)
@@ -43,6 +84,25 @@ def extra_pole_cardano(p: SingleDof, gain: float, beta: float) -> float:
     """Eq. 27: the real root -p of the damping loop's cubic by Cardano's method; returns p > 0.
 
     a = K + c/M, b = (k + c K)/M, c' = K (k (K_a + beta) - K_a^2) / (M (K_a + beta)).
+
+    Parameters
+    ----------
+    p : SingleDof
+        Mass (kg), stiffnesses (N/m) and damping c (N s/m) of the positioner.
+    gain : float
+        K, the IFF gain, rad/s.
+    beta : float
+        The modified IFF's parameter beta, N/m.
+
+    Returns
+    -------
+    float
+        p, rad/s: minus the cubic's real root (positive for a stable extra pole).
+
+    Raises
+    ------
+    InputError
+        The cubic's discriminant is negative: three real roots, so no single extra pole.
     """
     m, ka, cf = p.mass_kg, p.actuator_stiffness_n_per_m, p.damping_n_s_per_m
     k = p.stiffness_n_per_m

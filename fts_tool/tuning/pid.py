@@ -72,7 +72,26 @@ CArray = NDArray[np.complex128]
 
 
 def pid_tf(kp: float, ki: float, kd: float, pole_rad_s: float) -> Tf:
-    """Eq. 9 as one transfer function: ((kp + kd W) s^2 + (kp W + ki) s + ki W)/(s (s + W))."""
+    """Eq. 9 as one transfer function: ((kp + kd W) s^2 + (kp W + ki) s + ki W)/(s (s + W)).
+
+    C(s) = kp + ki/s + kd W s/(s + W), no fixed filters.
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain, plant input units per output unit (e.g. V/m).
+    ki : float
+        Integral gain, the same units per second (e.g. V/(m s)).
+    kd : float
+        Derivative gain, the same units times seconds (e.g. V s/m).
+    pole_rad_s : float
+        W, the derivative filter's pole, rad/s.
+
+    Returns
+    -------
+    Tf
+        C(s), delay-free, s in rad/s.
+    """
     return Structure("pid", derivative_pole_rad_s=pole_rad_s).tf([kp, ki, kd])
 
 

@@ -38,7 +38,20 @@ class LoopOptions:
 
 
 def plant_label(i: int, labels: Sequence[str] | None) -> str:
-    """The name a plant goes by in messages and records."""
+    """The name a plant goes by in messages and records.
+
+    Parameters
+    ----------
+    i : int
+        The plant's index in the set, from 0.
+    labels : sequence of str, optional
+        The labels given; None, or fewer than ``i + 1``: the default name.
+
+    Returns
+    -------
+    str
+        ``labels[i]``, else ``"plant {i + 1}"``.
+    """
     return labels[i] if labels is not None and i < len(labels) else f"plant {i + 1}"
 
 
@@ -82,7 +95,42 @@ def _frf_grids(plant: Plant, crossover_hz: float, label: str
 
 def design_plant(plant: Plant, label: str, specs: LoopSpecs, opts: LoopOptions
                  ) -> DesignPlant:
-    """One plant of the set as a :class:`DesignPlant`."""
+    """One plant of the set as a :class:`DesignPlant`.
+
+    With ``opts.use_frf`` the plant is its measured FRF (lines at or above 0.999 of the
+    Nyquist frequency of a sampled loop dropped; a model, if any, informs only the grid and
+    the stability count); the design grid is the FRF's lines, the check grid those lines and
+    their geometric midpoints. Otherwise its parametric model, with a design grid from
+    f_c/500 to max(40 f_c, 6 times the highest mode) (clipped below Nyquist) and a denser
+    check grid reaching a decade lower (and a decade higher for a continuous loop).
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant artefact.
+    label : str
+        Its name in messages (:func:`plant_label`).
+    specs : LoopSpecs
+        The loop's specs; ``crossover_hz`` must be set (it places the grids).
+    opts : LoopOptions
+        The loop (continuous or sampled, delays, pre-warp) and the design grid's size.
+
+    Returns
+    -------
+    DesignPlant
+        The plant's view, specs, design grid and check grid (rad/s), with
+        ``opts.prewarp_hz``; its ``method`` is the default ``"tustin"`` (the caller sets it).
+
+    Raises
+    ------
+    InputError
+        The plant has several channels; ``use_frf`` without an FRF, or a crossover outside
+        the FRF's band, or an FRF that is not finite or all zero; no model without
+        ``use_frf``; a model with no finite frequency content or with right-half-plane
+        poles; a hold delay larger than the model's delay (sampled loop); a sampled model
+        that cannot be built (:func:`fts_tool.lti.zoh_plant`); or an FRF's lowest lines off
+        the declared integrators' asymptote (:func:`fts_tool.lti.check_frf_asymptote`).
+    """
     assert specs.crossover_hz is not None
     fs, m = opts.sample_rate_hz, opts.computation_delay_samples
     one_channel(plant, label)
@@ -113,14 +161,41 @@ def design_plant(plant: Plant, label: str, specs: LoopSpecs, opts: LoopOptions
 
 
 def integrators(dp: DesignPlant) -> int:
-    """Poles at the origin of the plant (from its model or as declared for an FRF)."""
+    """Poles at the origin of the plant (from its model or as declared for an FRF).
+
+    Parameters
+    ----------
+    dp : DesignPlant
+        A plant of the design set.
+
+    Returns
+    -------
+    int
+        The model's poles at s = 0, or, for an FRF view or a view without a model, the
+        view's declared ``integrators``.
+    """
     v = dp.view
     return v.integrators if v.use_frf or v.model is None else origin_poles(v.model.den)
 
 
 def low_frequency_sign(dp: DesignPlant) -> float:
     """The sign of the plant's gain at low frequency, its poles at the origin taken out:
-    +1 or -1. A PID of positive gains stabilises only a plant of positive gain."""
+    +1 or -1. A PID of positive gains stabilises only a plant of positive gain.
+
+    The sign of Re(P(j w0) (j w0)^n) at the lowest design frequency w0, n =
+    :func:`integrators` (a sampled view is read on its continuous model, without the hold's
+    and the delays' phase, when it has one).
+
+    Parameters
+    ----------
+    dp : DesignPlant
+        A plant of the design set.
+
+    Returns
+    -------
+    float
+        -1.0 when that real part is negative, else +1.0.
+    """
     v = dp.view
     w = np.array([float(dp.omega[0])])
     # a sampled view's response carries the hold's and the delays' phase: read the model
@@ -137,7 +212,22 @@ def unresolved_lines(plant: Plant) -> list[tuple[int, float]]:
     """(index of the lower line, phase turn in deg) of every pair of adjacent FRF lines
     whose phase turns by more than :data:`FRF_STEP_DEG`, and by three times what the pairs
     around it turn: a resonance narrower than the line spacing, whose peak between them the
-    FRF does not show (a delay turns the phase as fast between every pair, evenly)."""
+    FRF does not show (a delay turns the phase as fast between every pair, evenly).
+
+    "Around" is the pairs two to four lines below and above (the pair's immediate
+    neighbours are left out); with none around, the 45 deg turn alone decides.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant artefact; without an FRF there is nothing to find.
+
+    Returns
+    -------
+    list of (int, float)
+        The index i of the lower line (the pair is i, i + 1) and the absolute phase turn,
+        deg, in increasing i; empty for no FRF or no such pair.
+    """
     if plant.frf is None:
         return []
     h = np.asarray(plant.frf.re) + 1j * np.asarray(plant.frf.im)
@@ -158,6 +248,22 @@ def frf_resolution_warnings(plant: Plant, label: str,
     measured. Where the designed loop's gain there (``loop_at``, a function of rad/s) is
     at least 0.01 (a missed 40 dB peak brings it to 1), no loop can be certified on the
     FRF: refused; elsewhere a warning.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant artefact; only an FRF-only plant (an FRF, no model) is checked.
+    label : str
+        The plant's name in the messages.
+    loop_at : callable, optional
+        The designed loop L as a function of an array of rad/s; None: no refusal, only the
+        warning.
+
+    Returns
+    -------
+    list of str
+        One warning naming the pair of lines that turns the most, when there are
+        unresolved pairs; empty otherwise (or for a plant with a model or no FRF).
 
     Raises
     ------

@@ -99,7 +99,34 @@ def _gain(problem: Problem, dp: DesignPlant, m: Margins, x: Array, gm_spec: floa
 def polish(problem: Problem, start: Evaluation, *, box: float = 0.5,
            max_iterations: int = 30) -> tuple[Evaluation, int]:
     """SLSQP from ``start`` within +-``box`` (relative) of it; the best feasible design found
-    (``start`` if none is better) and the number of evaluations."""
+    (``start`` if none is better) and the number of evaluations.
+
+    SLSQP maximises the integral gain in the variables y, x = x0 + sc y with |y| <= 1,
+    x0 = ``start.rho * problem.scale`` and sc = ``box`` (|x0| + 0.05 max |x0|), subject to
+    the scaled margin, crossover and sensitivity entries being >= 0. Its answer is kept if
+    it is exactly feasible with a larger integral gain; else the step toward it is bisected
+    (10 halvings) and the feasible point of largest integral gain kept.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (structure, plants, specs, bounds).
+    start : Evaluation
+        A feasible design to start from (typically :func:`fts_tool.tuning.refine.refine`'s).
+    box : float
+        The half-width of the search box relative to each parameter's magnitude (plus 5 % of
+        the largest), dimensionless.
+    max_iterations : int
+        SLSQP's iteration limit.
+
+    Returns
+    -------
+    Evaluation
+        The best feasible design found, never of a lower integral gain than ``start``
+        (``start`` itself when nothing better is feasible).
+    int
+        The number of distinct exact evaluations made.
+    """
     from scipy.optimize import minimize
 
     k = problem.structure.integral_index

@@ -22,7 +22,18 @@ CArray = NDArray[np.complex128]
 
 
 def finite(x: float | None) -> float | None:
-    """None for inf/nan (JSON has neither)."""
+    """None for inf/nan (JSON has neither).
+
+    Parameters
+    ----------
+    x : float or None
+        A value.
+
+    Returns
+    -------
+    float or None
+        ``float(x)``, or None when ``x`` is None, infinite or NaN.
+    """
     return None if x is None or not np.isfinite(x) else float(x)
 
 
@@ -30,7 +41,23 @@ def loop_check(label: str, r: LoopResult) -> LoopCheck:
     """One plant's loop as a record, in the convention of ``predicted`` and of the verify
     report (MATLAB ``allmargin``): the phase margin 180 deg + angle L at the crossover where
     |PM| is least, signed, with that crossover; the gain margin nearest 0 dB, with its phase
-    crossover; the lowest crossover apart."""
+    crossover; the lowest crossover apart.
+
+    Parameters
+    ----------
+    label : str
+        The plant's name.
+    r : LoopResult
+        Its analysed loop (:func:`fts_tool.lti.analyse_loop`).
+
+    Returns
+    -------
+    LoopCheck
+        Gain margin (absolute and dB) with its phase-crossover frequency (Hz), phase margin
+        (deg) with its crossover (Hz), the lowest crossover (Hz), peak sensitivity,
+        closed-loop stability, whether the specs are met and the violations described;
+        infinite or undefined figures are None.
+    """
     m = r.margins
     return LoopCheck(plant=label, gain_margin=finite(m.gain_margin),
                      gain_margin_db=finite(m.gain_margin_db),
@@ -44,7 +71,25 @@ def loop_check(label: str, r: LoopResult) -> LoopCheck:
 
 def stage_record(problem: Problem, stage: Stage, method: Literal["lp", "refine"]
                  ) -> DesignStage:
-    """The stage re-checked against the specs as given (no design back-off)."""
+    """The stage re-checked against the specs as given (no design back-off).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem the stage was run on (its check grids may be extended by the
+        re-check).
+    stage : Stage
+        The stage's result; its ``evaluation.rho`` is re-evaluated with ``strict=False``.
+    method : {"lp", "refine"}
+        Which stage it was, recorded as is.
+
+    Returns
+    -------
+    DesignStage
+        The method, the integral gain and every parameter (unscaled), one
+        :func:`loop_check` per plant, and the stage's iterations, grid refinements and solve
+        time (s).
+    """
     ev = evaluate(problem, stage.evaluation.rho, strict=False)
     return DesignStage(
         method=method,
@@ -73,7 +118,31 @@ def predicted(problem: Problem, ev: Evaluation, ff: Tf | None, sine: TrackingSin
     """Margins, bandwidths and the steady-state sine error of the nominal (first) plant's
     loop, as it runs (sampled when designed sampled). With the feedforward F_c = Q_c/P_m,
     r -> y is (L + F P)/(1 + L) with the plant as the loop sees it (its delay and hold
-    included, which F_c does not invert), F as it runs (discretised at ``prewarp_hz``)."""
+    included, which F_c does not invert), F as it runs (discretised at ``prewarp_hz``).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem; only its first (nominal) plant is used.
+    ev : Evaluation
+        The design's evaluation; its first result's margins are reported.
+    ff : Tf, optional
+        The continuous feedforward F_c; None: no feedforward figures.
+    sine : TrackingSine
+        The tracking sine (frequency, Hz, and amplitude, plant output units) whose
+        steady-state error is predicted.
+    prewarp_hz : float, optional
+        The pre-warp frequency (Hz) at which F_c is discretised for a sampled loop.
+
+    Returns
+    -------
+    Predicted
+        Margins (gain, dB, phase, deg, with their frequencies, Hz), delay margin (s),
+        closed-loop bandwidths with and without feedforward (Hz), peak sensitivity,
+        stability, and the sine's error amplitudes |A/(1 + L)| and, with feedforward,
+        |A (1 - F P)/(1 + L)| (None when the sine is at or above the Nyquist frequency of a
+        sampled loop or outside a measured FRF's band); non-finite figures are None.
+    """
     dp, r = problem.plants[0], ev.results[0]
     c = problem.controller(ev.rho, dp.view)
     m = r.margins

@@ -65,7 +65,24 @@ class _Lin:
 
 
 def objective_value(problem: Problem, ev: Evaluation, objective: str) -> float:
-    """ki, or the lowest crossover relative to its spec (worst plant)."""
+    """ki, or the lowest crossover relative to its spec (worst plant).
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (structure and plants' crossover specs).
+    ev : Evaluation
+        A checked design.
+    objective : str
+        ``"integral"``: the integral gain; any other value (``"crossover"``): the worst
+        plant's lowest gain crossover over its spec (a spec of None counts as 1 Hz).
+
+    Returns
+    -------
+    float
+        ki (the structure's integral parameter, unscaled), or min over plants of
+        w_c,lowest/(2 pi f_c,spec), dimensionless (0 for a plant without a gain crossover).
+    """
     if objective == "integral":
         return float(ev.rho[problem.structure.integral_index])
     ratios = []
@@ -269,7 +286,31 @@ def refine(problem: Problem, start: Evaluation, objective: str = "integral", *,
 
     It stops on counts and tolerances only (the trust region below 1e-3, three steps that
     gain less than 1e-5, or ``max_iterations``), never on elapsed time: the same problem gives
-    the same design on an idle and on a loaded machine."""
+    the same design on an idle and on a loaded machine.
+
+    The trust region (relative, in the scaled parameters) starts at 0.3, shrinks by 4 when a
+    subproblem fails or no step of 1, 1/2 or 1/4 toward its answer is feasible and better,
+    and doubles (to at most 1) after a full step; the integral gain never falls below
+    ``start``'s. The polish is restarted up to three times while it gains 1e-4 or more.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (its grids may be extended by the exact checks).
+    start : Evaluation
+        A feasible design (the LP's, or a loop-shaping start).
+    objective : {"integral", "crossover"}
+        What is maximised (:func:`objective_value`); only ``"integral"`` is polished.
+    max_iterations : int
+        The most sequential-LP iterations.
+
+    Returns
+    -------
+    Stage
+        The final evaluation, the iterations (each polish counts one), 0 grid refinements,
+        the wall-clock time (s), the status ``"local optimum"`` (trust region below 1e-3) or
+        ``"stopped"`` (iteration limit or stalls), and no solver iteration count.
+    """
     t0 = time.perf_counter()  # reported as the stage's solve time, never a stopping rule
     cur = start
     best = objective_value(problem, cur, objective)

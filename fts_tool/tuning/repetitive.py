@@ -153,7 +153,20 @@ class _Eval:
 
 def q_filter_taps(cutoff_hz: float, sample_rate_hz: float) -> Array:
     """Q's taps: Hamming-windowed sinc, |Q| = 1/2 at ``cutoff_hz``, unit DC gain, 2m + 1
-    taps with m = ceil(3.3 fs / (2 f_Q)) (a transition band as wide as the cut-off)."""
+    taps with m = ceil(3.3 fs / (2 f_Q)) (a transition band as wide as the cut-off).
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        f_Q, where |Q| = 1/2, Hz (positive, below the Nyquist frequency).
+    sample_rate_hz : float
+        fs, Hz.
+
+    Returns
+    -------
+    (2m + 1,) ndarray of float
+        The symmetric (zero-phase) taps, centre tap at index m, summing to 1.
+    """
     m = int(np.ceil(HAMMING_WIDTH * sample_rate_hz / (2 * cutoff_hz)))
     i = np.arange(-m, m + 1)
     c = 2 * cutoff_hz / sample_rate_hz

@@ -41,6 +41,29 @@ def solve_lp(c: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np.float
 
     Rows of ``A`` are scaled to unit norm before solving, so constraints written in any units
     are equally well conditioned; the caller scales the variables.
+
+    Clarabel (through cvxpy) first; when it is inaccurate or fails for a reason other than
+    infeasibility or unboundedness, HiGHS (``scipy.optimize.linprog``) solves the same LP,
+    and its answer is returned unless it fails too.
+
+    Parameters
+    ----------
+    c : (p,) ndarray of float
+        The objective's coefficients.
+    A : (m, p) ndarray of float
+        The constraint matrix (zero rows are left unscaled).
+    b : (m,) ndarray of float
+        The right-hand sides.
+    maximize : bool
+        True: maximise c @ x; False: minimise it.
+
+    Returns
+    -------
+    LpResult
+        x ((p,) or None), the solver's status and its group ("solution", "inaccurate",
+        "error"), the solve time (s), iterations, objective value and the solver's name
+        ("CLARABEL" or "HIGHS"). A cvxpy ``SolverError`` is returned as the group "error",
+        not raised.
     """
     import cvxpy as cp
 
@@ -110,6 +133,32 @@ def solve_small_lp(c: NDArray[np.float64], A: NDArray[np.float64], b: NDArray[np
     so the LP is solved on a working set (the rows with the least slack at x = 0) and the
     rows the solution violates are added until none is; the answer is that of the full LP.
     Each small LP goes to HiGHS's dual simplex (through scipy), in milliseconds.
+
+    Parameters
+    ----------
+    c : (p,) ndarray of float
+        The objective's coefficients (maximised).
+    A : (m, p) ndarray of float
+        The constraint matrix; rows are scaled to unit norm.
+    b : (m,) ndarray of float
+        The right-hand sides.
+    bounds : list of (float or None, float or None)
+        One (lower, upper) pair per variable, None for no bound (``linprog``'s convention).
+    always : (m,) ndarray of bool, optional
+        Rows in every working set; None: none besides the tightest ones.
+    working : int
+        How many rows (least slack at x = 0) start the working set, and at most how many of
+        the most violated rows are added per round.
+    rounds : int
+        The most working-set LPs solved; the status is "iteration limit" if the last one
+        still violates rows.
+
+    Returns
+    -------
+    LpResult
+        ``x`` the full LP's optimum (group "solution", status "optimal"), or None with the
+        group "error" and the status "infeasible", "unbounded" (of the working set's LP),
+        HiGHS's message, or "iteration limit"; the solver is "HIGHS", the time s.
     """
     from scipy.optimize import linprog
 

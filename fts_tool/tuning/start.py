@@ -51,7 +51,22 @@ def _shaped(problem: Problem, w_t: float, phi_t: float, beta: float) -> Array | 
 
 def shaped_start(problem: Problem) -> Evaluation | None:
     """A design of the PID structure that meets every spec, by loop shaping (module doc);
-    None if no rung of the ladder does (or the structure is not a PID)."""
+    None if no rung of the ladder does (or the structure is not a PID).
+
+    Rungs whose target crossover reaches 0.45 of the first plant's Nyquist frequency are
+    not tried; at most :data:`MAX_FEASIBLE` feasible designs are collected.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem; the first plant's crossover and phase-margin specs (both set)
+        place the ladder, and every plant checks each rung (strict specs).
+
+    Returns
+    -------
+    Evaluation or None
+        The feasible design of largest integral gain found, or None.
+    """
     s = problem.structure
     if s.kind != "pid":
         return None

@@ -58,7 +58,30 @@ class Filter:
 def notch(frequency_hz: float, zeta_zero: float = 0.0, zeta_pole: float = 0.5,
           placed: Literal["given", "auto"] = "given") -> Filter:
     """(s^2 + 2 zeta_zero w s + w^2)/(s^2 + 2 zeta_pole w s + w^2): depth zeta_zero/zeta_pole
-    at w, width set by zeta_pole."""
+    at w, width set by zeta_pole.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        The notch frequency w/(2 pi), Hz, positive and finite.
+    zeta_zero : float
+        The zeros' damping (0: infinitely deep), dimensionless.
+    zeta_pole : float
+        The poles' damping, which sets the width, dimensionless; zeta_zero < zeta_pole <= 2.
+    placed : {"given", "auto"}
+        Whether the user gave the notch or :func:`auto_notches` placed it (recorded only).
+
+    Returns
+    -------
+    Filter
+        The notch, unit gain at DC and at high frequency.
+
+    Raises
+    ------
+    InputError
+        A frequency that is not positive and finite, or dampings outside
+        0 <= zeta_zero < zeta_pole <= 2.
+    """
     if not (0 < frequency_hz < np.inf):
         raise InputError(f"expected a positive notch frequency, found {frequency_hz} Hz",
                          where="${notch_hz}")
@@ -70,7 +93,25 @@ def notch(frequency_hz: float, zeta_zero: float = 0.0, zeta_pole: float = 0.5,
 
 
 def lowpass(frequency_hz: float, order: int = 2) -> Filter:
-    """Butterworth roll-off of ``order`` at ``frequency_hz``."""
+    """Butterworth roll-off of ``order`` at ``frequency_hz``.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        The -3 dB cut-off, Hz, positive and finite.
+    order : int
+        The filter's order, 1 to 8.
+
+    Returns
+    -------
+    Filter
+        The low-pass, unit DC gain.
+
+    Raises
+    ------
+    InputError
+        A cut-off that is not positive and finite, or an order outside 1-8.
+    """
     if not (0 < frequency_hz < np.inf):
         raise InputError(f"expected a positive low-pass cut-off, found {frequency_hz} Hz",
                          where="${lowpass_hz}")
@@ -86,6 +127,32 @@ def auto_notches(model: Tf, above_hz: float, zeta_pole: float = 0.5, max_zeta: f
 
     The notch zeros sit at the mode (its natural frequency, its damping), so the notch's depth
     is the mode's peak; ``zeta_pole`` sets how wide it is, i.e. how far the mode may move.
+
+    Parameters
+    ----------
+    model : Tf
+        The plant model; its complex pole pairs are the candidate modes.
+    above_hz : float
+        Only modes with a natural frequency above this, Hz, get a notch.
+    zeta_pole : float
+        The notches' pole damping (their width); must exceed the modes' damping.
+    max_zeta : float
+        Only modes damped less than this are notched.
+    max_count : int
+        The most notches, the lowest modes first.
+
+    Returns
+    -------
+    list of Filter
+        Notches at the modes' natural frequencies (Hz) with zero damping the mode's
+        (clipped at 0 for an unstable mode), ``placed="auto"``, in increasing frequency;
+        empty when no mode qualifies.
+
+    Raises
+    ------
+    InputError
+        From :func:`notch`, when a qualifying mode's damping is not below ``zeta_pole``
+        (only possible with ``zeta_pole <= max_zeta``).
     """
     out: list[Filter] = []
     poles = sorted((p for p in model.poles if p.imag > 0), key=abs)

@@ -190,6 +190,40 @@ def run_design(problem: Problem, method: str = "refine", objective: str = "integ
 
     ``max_sensitivity``: None = the default rule above (no bound for ``method="lp"``),
     ``inf`` = no bound, else the bound (held by the LP as well).
+
+    ``problem`` is modified in place: its ``max_sensitivity``, back-offs
+    (``accept_times``, ``line_times``), ``paper_lines`` and the plants' grids. With
+    ``max_sensitivity=inf`` the refinement first climbs under the default bound, then on
+    without any bound from that optimum.
+
+    Parameters
+    ----------
+    problem : Problem
+        The design problem (structure, plants with specs and grids).
+    method : {"refine", "lp"}
+        ``"lp"``: the paper's LP alone; ``"refine"``: the LP (or, when it is infeasible, a
+        phase one at lower crossover specs or a loop-shaping start), then the refinement on
+        the true specs.
+    objective : {"integral", "crossover"}
+        Maximise the integral gain, or the lowest gain crossover (the LP's crossover spec
+        raised by bisection first).
+    max_sensitivity : float, optional
+        The bound Ms on |S| (absolute, not dB), see above.
+
+    Returns
+    -------
+    DesignStages
+        The LP stage (None when it was infeasible), the refined stage (None for ``"lp"``),
+        the final evaluation, the Ms bound in force at the end (None: none), why there is
+        no LP stage, and the warnings (e.g. Eq. 11 in full infeasible for several plants).
+
+    Raises
+    ------
+    InputError
+        An unknown ``method`` or ``objective``.
+    InfeasibleError
+        No design meets the specs: the LP (``"lp"``), or the LP, the phase one and the
+        loop-shaping start (``"refine"``).
     """
     if method not in METHODS_PID:
         raise InputError(f"unknown method {method!r}; expected one of: "
