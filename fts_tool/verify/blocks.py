@@ -50,7 +50,27 @@ def _one(name: str, block: DTf) -> tuple[BlockStability, str | None]:
 
 
 def block_stability(blocks: dict[str, DTf]) -> tuple[list[BlockStability], list[str]]:
-    """One record per block, and a warning for each open-loop unstable one."""
+    """One record per block, and a warning for each open-loop unstable one.
+
+    Parameters
+    ----------
+    blocks : dict of str to DTf
+        The discrete blocks that run, by name (``"feedback"``, ``"dob_q"``,
+        ``"dob_q_inverse_plant"``, ``"feedforward"``, ``"iff"``: the keys of
+        :attr:`fts_tool.verify.sampling.LoopSettings.blocks`); the name selects which loop the
+        note says holds the block.
+
+    Returns
+    -------
+    records : list of BlockStability
+        One per block, in the order of ``blocks``: ``stable`` (every pole strictly inside the
+        unit circle, margin 1e-12), the largest pole magnitude (absent for a static gain) and a
+        note (static gain, integrators at z = 1, open-loop unstable, or a pole on the unit
+        circle).
+    warnings : list of str
+        One message per block with a pole outside the unit circle (|z| > 1 + 1e-12), naming the
+        worst pole and the loop that must hold the block; integrators give no warning.
+    """
     records, warnings = [], []
     for name, block in blocks.items():
         rec, warning = _one(name, block)

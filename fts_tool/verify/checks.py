@@ -34,6 +34,31 @@ def limit_check(name: str, value: float | None, limit: float | None, unit: str,
     ``kind="min_abs"`` compares |value|; ``"min_abs_log"`` compares |log value| with
     log limit (a gain margin). A ``None`` value is an infinite margin (no crossing): it passes
     any minimum and fails any maximum.
+
+    Parameters
+    ----------
+    name : str
+        The check's name in the report (e.g. ``"phase_margin_deg"``, ``"rms_error[pid/sine]"``).
+    value : float or None
+        The measured value, in ``unit``; None = infinite or not measurable.
+    limit : float or None
+        The limit, in ``unit``; None: nothing to check (the function returns None).
+    unit : str
+        Unit recorded with the check (``"abs"``, ``"dB"``, ``"deg"``, ``"Hz"``, ``"s"``,
+        ``"m"``, ...).
+    kind : {"min", "min_abs", "min_abs_log", "max"}
+        How ``value`` is compared: value >= limit, |value| >= limit, value > 0 and
+        |ln value| >= ln limit, or (any other string) value <= limit.
+    plant : str, optional
+        The plant the check was made on (None: a single, unnamed plant).
+    detail : str, optional
+        What was measured and on which loop, shown with the check.
+
+    Returns
+    -------
+    Check or None
+        A ``kind="requirement"`` check with ``value`` as a float (or None) and ``passed`` set;
+        None when ``limit`` is None.
     """
     if limit is None:
         return None
@@ -59,7 +84,23 @@ def _gate(name: str, value: float | bool | None, limit: float | bool, unit: str,
 
 
 def describe_loop(lp: LoopMetrics, what: str) -> str:
-    """'feedback loop, sampled at 50 kHz with 1 sample of computation delay'."""
+    """'feedback loop, sampled at 50 kHz with 1 sample of computation delay'.
+
+    Parameters
+    ----------
+    lp : LoopMetrics
+        The loop's record; its ``loop``, ``sample_rate_hz`` (Hz) and
+        ``computation_delay_samples`` (None counts as 0) are read.
+    what : str
+        What the loop is (``"feedback loop"``, ``"configuration pid+ff"``, ...): the start of the
+        text.
+
+    Returns
+    -------
+    str
+        ``"<what>, sampled at <fs> Hz with <m> sample(s) of computation delay"`` for a sampled
+        loop with a rate, else ``"<what>, continuous"``.
+    """
     if lp.loop == "sampled" and lp.sample_rate_hz:
         m = lp.computation_delay_samples or 0
         return (f"{what}, sampled at {lp.sample_rate_hz:g} Hz with {m} sample"
@@ -200,6 +241,35 @@ def _step_checks(req: Requirements, v: TrackingMetrics, tag: str, plant: str | N
 def plant_checks(req: Requirements, m: VerifyMetrics, spans: dict[str, float],
                  plant: str | None = None, unit: str = "m") -> list[Check]:
     """Every gate and every requirement that has a limit, in a fixed order; tracking errors
-    in the plant's output ``unit`` (their fields say ``_m``, the length case)."""
+    in the plant's output ``unit`` (their fields say ``_m``, the length case).
+
+    The order: the closed-loop stability gates (every configuration, the IFF damping loop), the
+    loop requirements (margins of the feedback loop, the DOB loop and the IFF damping loop,
+    crossover, bandwidth, delay and stability margins, damping, Monte-Carlo stable fraction),
+    then the tracking requirements of the full configuration (and the step figures) and the
+    simulation gates (divergence, error within the span, saturation, growth) of every
+    configuration and scenario. The periodic scenario's checks are not made here
+    (:func:`fts_tool.verify.periodic.periodic_checks`).
+
+    Parameters
+    ----------
+    req : Requirements
+        The limits (None = not checked); the gates are made whatever they say.
+    m : VerifyMetrics
+        The plant's measured figures (loops, closed loops, tracking, Monte-Carlo).
+    spans : dict of str to float
+        Reference span of each simulated scenario (by scenario name), in the plant's output
+        units: the limit of the ``error_within_span`` gate. Every scenario in ``m.tracking``
+        must have one.
+    plant : str, optional
+        The plant's name, recorded in every check (None: a single, unnamed plant).
+    unit : str
+        The plant's output unit (default ``"m"``), the unit of the tracking checks.
+
+    Returns
+    -------
+    list of Check
+        Gates (``kind="gate"``) and requirements (``kind="requirement"``).
+    """
     return (_stability_gates(m, plant) + _loop_checks(req, m, plant)
             + _tracking_checks(req, m, spans, plant, unit))

@@ -133,11 +133,13 @@ class PlantResult:
     Attributes
     ----------
     name : str
+        The plant's name (its file, or "plant 1", ...).
     omega : (n,) ndarray, rad/s
         Grid of the checked loop (below the Nyquist frequency when sampled).
     loop : (n,) ndarray of complex
         The checked feedback loop L on ``omega`` (sampled: C_d z^-m P_d).
     margins : Margins
+        The margins of ``loop``.
     closed_loop : dict of str to (n,) ndarray of complex
         r -> y of each configuration on ``omega``.
     traces : dict
@@ -205,7 +207,18 @@ class VerifyResult:
 
 
 def finite(x: Any) -> Any:
-    """JSON-safe number: inf/nan -> None; bools stay bools."""
+    """JSON-safe number: inf/nan -> None; bools stay bools.
+
+    Parameters
+    ----------
+    x : float, int, bool, numpy scalar or None
+        The value; anything ``float()`` accepts.
+
+    Returns
+    -------
+    float, bool or None
+        ``bool(x)`` for a Python or NumPy bool, None for None, inf or NaN, else ``float(x)``.
+    """
     if x is None:
         return None
     if isinstance(x, bool | np.bool_):
@@ -216,7 +229,28 @@ def finite(x: Any) -> Any:
 
 def analysis_grid(systems: Iterable[Tf], hint_hz: float | None = None, *, n: int = 6000,
                   per_mode: int = 1500) -> NDArray[np.float64]:
-    """A grid from four decades below the slowest to 50x the fastest pole of ``systems``."""
+    """A grid from four decades below the slowest to 50x the fastest pole of ``systems``.
+
+    Parameters
+    ----------
+    systems : iterable of Tf
+        The continuous systems whose poles set the range (poles at s = 0 are ignored) and
+        whose lightly damped modes are resolved (:func:`fts_tool.lti.frequency_grid`).
+        Without a non-zero pole the range is 1 Hz to 10 kHz before widening.
+    hint_hz : float, optional
+        A frequency the range must include (e.g. the crossover spec), Hz; None or 0: none.
+    n : int
+        Number of log-spaced base points.
+    per_mode : int
+        Extra points around each lightly damped mode (damping ratio below 0.2).
+
+    Returns
+    -------
+    (k,) ndarray of float
+        Increasing angular frequencies, rad/s, from f_lo/1e4 to 50 f_hi, f_lo and f_hi the
+        slowest and fastest pole frequencies (Hz, widened to ``hint_hz``): ``n`` log-spaced
+        points and ``per_mode`` more around each lightly damped mode, sorted and unique.
+    """
     items = list(systems)
     ws = [abs(r) for t in items for r in t.poles if abs(r) > 0]
     lo = rad_s_to_hz(min(ws)) if ws else 1.0
@@ -229,7 +263,28 @@ def analysis_grid(systems: Iterable[Tf], hint_hz: float | None = None, *, n: int
 def loop_metrics(m: Margins, stable: bool, unstable_poles: int | None = None, *,
                  sample_rate_hz: float | None = None,
                  computation_delay_samples: int | None = None) -> LoopMetrics:
-    """The artefact record of one loop's margins (sampled when ``sample_rate_hz`` is given)."""
+    """The artefact record of one loop's margins (sampled when ``sample_rate_hz`` is given).
+
+    Parameters
+    ----------
+    m : Margins
+        The loop's margins (:func:`fts_tool.lti.loop_margins`); infinite or NaN values are
+        recorded as None.
+    stable : bool
+        Whether the closed loop is stable.
+    unstable_poles : int, optional
+        Number of unstable closed-loop poles (None: not counted, e.g. undecided).
+    sample_rate_hz : float, optional
+        Rate of a sampled loop, Hz; None (or 0) records a continuous loop.
+    computation_delay_samples : int, optional
+        Samples of computation delay of a sampled loop; dropped for a continuous one.
+
+    Returns
+    -------
+    LoopMetrics
+        Margins (gain margin absolute and in dB, phase margin in deg, delay margin in s,
+        1/Ms), crossover frequencies in Hz, every crossing, peak sensitivities and stability.
+    """
     return LoopMetrics(
         loop="sampled" if sample_rate_hz else "continuous", sample_rate_hz=sample_rate_hz,
         computation_delay_samples=computation_delay_samples if sample_rate_hz else None,
@@ -265,6 +320,27 @@ def scenario_options(plant: Plant, opts: VerifyOptions, crossover_hz: float | No
     input unit gives at that frequency; with the default command limit (10 V for a voltage
     input) at most what half of it gives there, so the default scenario never saturates a
     design that is fine. A length amplitude or noise above 1 m is refused.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant: its units and (when it has one) its model's gain at the scenario frequency.
+    opts : VerifyOptions
+        The options; ``frequency_hz`` and ``amplitude`` are resolved when None.
+    crossover_hz : float, optional
+        The controller's crossover spec, Hz; None, 0 or non-finite: the 100 Hz default stands.
+
+    Returns
+    -------
+    opts : VerifyOptions
+        A copy with ``frequency_hz`` (Hz) and ``amplitude`` (plant output units) set.
+    notes : list of str
+        What was assumed (reported as warnings); empty when nothing was.
+
+    Raises
+    ------
+    InputError
+        The plant's output is a length (m) and the amplitude or the noise RMS exceeds 1 m.
     """
     notes: list[str] = []
     f = opts.frequency_hz
@@ -314,7 +390,22 @@ def _default_amplitude(plant: Plant, opts: VerifyOptions, f: float) -> tuple[flo
 def command_gain(model: Tf, opts: VerifyOptions) -> float:
     """|P| that turns the scenario's amplitude into the command it needs: the DC gain, or
     for a plant with poles at the origin (infinite DC gain) |P| at the scenario's frequency
-    (an integrator's command falls as 1/f)."""
+    (an integrator's command falls as 1/f).
+
+    Parameters
+    ----------
+    model : Tf
+        The plant's continuous model.
+    opts : VerifyOptions
+        Options with the scenario frequency resolved (:func:`scenario_options`); read only
+        when the DC gain is infinite or zero.
+
+    Returns
+    -------
+    float
+        The gain, plant output units per input unit; 1.0 when neither the DC gain nor |P| at
+        the scenario frequency is finite and positive.
+    """
     dc = abs(model.dc_gain())
     if np.isfinite(dc) and dc > 0:
         return float(dc)
@@ -324,14 +415,44 @@ def command_gain(model: Tf, opts: VerifyOptions) -> float:
 
 def hysteresis_for(opts: VerifyOptions, gain: float) -> BoucWen | None:
     """Bouc-Wen model calibrated to the input half-span the scenario needs (``gain``: see
-    :func:`command_gain`)."""
+    :func:`command_gain`).
+
+    Parameters
+    ----------
+    opts : VerifyOptions
+        Options with the amplitude resolved (:func:`scenario_options`); ``hysteresis`` is the
+        strength (fraction of span, 0 = none).
+    gain : float
+        Plant gain, output units per input unit: the half-span is amplitude / |gain|, in input
+        units.
+
+    Returns
+    -------
+    BoucWen or None
+        The calibrated model (:func:`fts_tool.sim.calibrate_bouc_wen`); None when
+        ``opts.hysteresis`` <= 0.
+    """
     if opts.hysteresis <= 0:
         return None
     return calibrate_bouc_wen(opts.hysteresis, opts.reference_amplitude / abs(gain))
 
 
 def saturation_for(plant: Plant, opts: VerifyOptions) -> float | None:
-    """The command limit: the option, else 10 for a voltage input, else none."""
+    """The command limit: the option, else 10 for a voltage input, else none.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its input unit decides the default.
+    opts : VerifyOptions
+        ``saturation`` (plant input units): None for the default, 0 (or less) for none.
+
+    Returns
+    -------
+    float or None
+        The limit on |command|, plant input units (10.0 by default for a ``"V"`` input); None
+        for no limit.
+    """
     if opts.saturation is not None:
         return opts.saturation if opts.saturation > 0 else None
     return 10.0 if plant.units.input == "V" else None
@@ -343,7 +464,24 @@ def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
     ``worst`` is "min", "max", "min_abs" (the value of least magnitude, its sign kept: a
     MATLAB-signed phase margin, -60 deg being worse than +70 deg) or "min_abs_log" (the
     value nearest 1: a gain margin, 0.5 on a conditionally stable loop being as far from
-    0 dB as 2)."""
+    0 dB as 2).
+
+    Parameters
+    ----------
+    values : iterable of float or ndarray
+        The values (e.g. one per Monte-Carlo sample); inf/NaN are left out of the percentiles.
+    worst : {"min", "max", "min_abs", "min_abs_log"}
+        Which value is the worst; any string other than ``"min"``, ``"min_abs"`` and
+        ``"min_abs_log"`` means ``"max"``.
+
+    Returns
+    -------
+    Spread
+        ``worst``, ``p5``, ``p50``, ``p95`` (None where not finite); all None when no value is
+        finite. For ``"min"``/``"max"`` the worst is taken over every value, not only the
+        finite ones: a NaN (a None in ``values``), or an infinity on the worst side, makes it
+        None.
+    """
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, float)
     fin = v[np.isfinite(v)]
     if fin.size == 0:

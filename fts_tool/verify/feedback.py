@@ -52,7 +52,38 @@ CArray = NDArray[np.complex128]
 
 @dataclass
 class FeedbackAnalysis:
-    """Margins and closed loops of a feedback design on one plant (see the module doc)."""
+    """Margins and closed loops of a feedback design on one plant (see the module doc).
+
+    Attributes
+    ----------
+    omega : (n,) ndarray of float
+        The sampled loop's grid, rad/s, below the Nyquist frequency.
+    loop : (n,) ndarray of complex
+        The loop that runs, L = C_d z^-m P_d, on ``omega``.
+    margins : Margins
+        Its margins, with the crossing exactly at the Nyquist frequency when there is one.
+    loop_record : LoopMetrics
+        The report's record of the sampled loop.
+    continuous_record : LoopMetrics
+        The record of the continuous design loop C(s) P(s).
+    continuous_omega : (k,) ndarray of float
+        The continuous loop's grid, rad/s.
+    continuous_loop : (k,) ndarray of complex
+        C(s) P(s) on ``continuous_omega``.
+    dob_record, dob_continuous_record : LoopMetrics or None
+        The loop broken at the plant input with the DOB, sampled and continuous; None without
+        a DOB.
+    closed : dict of str to (n,) ndarray of complex
+        r -> y of each configuration on ``omega`` (sampled).
+    closed_records : dict of str to ClosedLoopMetrics
+        Bandwidth, peak and stability of each configuration.
+    continuous_stable : dict of str to bool
+        Stability of each continuous configuration.
+    full : str
+        Name of the full configuration (the last of ``closed``).
+    warnings : list of str
+        Messages for the report (none are added at present).
+    """
 
     omega: Array
     loop: CArray
@@ -71,7 +102,20 @@ class FeedbackAnalysis:
 
 
 def configuration_names(blocks: dict[str, object]) -> list[str]:
-    """pid, pid+ff, pid+ff+dob (or pid+dob), as the blocks allow."""
+    """pid, pid+ff, pid+ff+dob (or pid+dob), as the blocks allow.
+
+    Parameters
+    ----------
+    blocks : dict of str to object
+        The controller's blocks by name; only the presence of ``"feedforward"`` and
+        ``"dob_q"`` is read.
+
+    Returns
+    -------
+    list of str
+        ``"pid"`` first, then ``"pid+ff"`` with a feedforward, then ``"pid+ff+dob"`` (or
+        ``"pid+dob"`` without a feedforward) with a DOB; the last is the full configuration.
+    """
     names = ["pid"]
     if "feedforward" in blocks:
         names.append("pid+ff")
@@ -104,7 +148,52 @@ def _frf_counts(c: Controller | None, name: str | None) -> tuple[int, int]:
 def plant_views(plant: Plant, c_cont: Tf, loop: LoopSettings, opts: VerifyOptions,
                 hint_hz: float | None, controller: Controller | None = None,
                 name: str | None = None) -> _Views:
-    """The continuous and the sampled view of the plant, with a grid for each."""
+    """The continuous and the sampled view of the plant, with a grid for each.
+
+    On the model (the default): the continuous view carries the model with its delay; the
+    sampled view its exact ZOH equivalent at the loop's rate with the computation delay,
+    the hold delay taken off the model's delay first; the continuous grid is
+    :func:`~fts_tool.verify.common.analysis_grid` of the model and the controller, the sampled
+    grid resolves the plant's modes up to 0.999 x the Nyquist frequency. On the FRF
+    (``opts.use_frf``): both views are the measured lines (the sampled one with the hold delay
+    removed from the measurement and only the lines below 0.999 x the Nyquist frequency), the
+    grids the lines; the integrators come from the model when the plant has one, else from
+    ``opts``, else the controller's design record; the unstable poles from ``opts``, else the
+    design record, else 0.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (its model, or its FRF with ``opts.use_frf``).
+    c_cont : Tf
+        The continuous feedback controller C(s), whose poles widen the continuous grid.
+    loop : LoopSettings
+        The sampled loop: rate (Hz), computation delay (samples), hold delay (s).
+    opts : VerifyOptions
+        ``use_frf``, ``open_loop_integrators`` and ``open_loop_unstable_poles`` are read.
+    hint_hz : float, optional
+        A frequency both grids must include (the crossover spec), Hz; unused on the FRF,
+        whose grids are its lines.
+    controller : Controller, optional
+        The controller whose design record gives the FRF's integrator and unstable-pole counts
+        when ``opts`` does not.
+    name : str, optional
+        The plant's name, to find its own record in a design made on several plants.
+
+    Returns
+    -------
+    _Views
+        ``continuous`` and ``sampled`` (:class:`fts_tool.lti.PlantView`), ``grid`` and
+        ``sampled_grid`` (rad/s) and ``model`` (the plant's model, or None for an FRF-only
+        plant).
+
+    Raises
+    ------
+    InputError
+        ``use_frf`` is given but the plant has no FRF; the FRF has fewer than two lines below
+        the Nyquist frequency; the hold delay exceeds the model's delay
+        (:func:`~fts_tool.verify.sampling.plant_delay_after_hold`).
+    """
     fs, m = loop.sample_rate_hz, loop.computation_delay_samples
     nyq = 0.999 * fs / 2
     if opts.use_frf:
@@ -141,7 +230,27 @@ def plant_views(plant: Plant, c_cont: Tf, loop: LoopSettings, opts: VerifyOption
 
 def checked(res: LoopResult, what: str) -> LoopResult:
     """``res``, refused when its Nyquist count says the open loop's unstable poles are
-    missing (an FRF cannot tell)."""
+    missing (an FRF cannot tell).
+
+    Parameters
+    ----------
+    res : LoopResult
+        A loop's analysis (:func:`fts_tool.lti.analyse_loop`).
+    what : str
+        The loop's name in the messages (``"sampled loop"``, ``"damping loop"``, ...).
+
+    Returns
+    -------
+    LoopResult
+        ``res`` itself, unchanged.
+
+    Raises
+    ------
+    InputError
+        The closed-loop stability could not be decided (``res.undecided``), or the Nyquist
+        count of unstable closed-loop poles is negative (the loop encircles -1 the wrong way:
+        the open loop has unstable poles that were not declared).
+    """
     if res.undecided:
         raise InputError(f"the {what}'s closed-loop stability cannot be decided: "
                          f"{res.undecided}", where="${plant}: frf",
@@ -157,7 +266,37 @@ def checked(res: LoopResult, what: str) -> LoopResult:
 
 def sampled_loop(k: DTf | InputLoop, view: PlantView, grid: Array, loop: LoopSettings,
                  what: str) -> tuple[LoopResult, Margins, LoopMetrics]:
-    """A sampled loop's analysis, its margins with the Nyquist-frequency crossing, record."""
+    """A sampled loop's analysis, its margins with the Nyquist-frequency crossing, record.
+
+    Parameters
+    ----------
+    k : DTf or InputLoop
+        The discrete controller as it runs (the feedback block, or the loop broken at the
+        plant input with a DOB, :func:`fts_tool.lti.input_loop_controller`).
+    view : PlantView
+        The sampled view of the plant (exact ZOH equivalent or FRF, with the computation
+        delay).
+    grid : (n,) ndarray of float
+        The analysis grid, rad/s, below the Nyquist frequency.
+    loop : LoopSettings
+        Its rate (Hz) and computation delay (samples) go into the record.
+    what : str
+        The loop's name in the messages.
+
+    Returns
+    -------
+    res : LoopResult
+        The analysis (``res.loop`` is L on ``grid``).
+    margins : Margins
+        Its margins, with the phase crossing exactly at the Nyquist frequency when there is one.
+    record : LoopMetrics
+        The report's record of the sampled loop.
+
+    Raises
+    ------
+    InputError
+        Raised by :func:`checked`: the stability cannot be decided or the count is negative.
+    """
     res = checked(analyse_loop(k, view, grid), what)
     m = res.margins  # with the Nyquist-frequency edge (analyse_loop adds it)
     rec = loop_metrics(m, res.stable, res.unstable_closed_loop_poles,
@@ -167,7 +306,24 @@ def sampled_loop(k: DTf | InputLoop, view: PlantView, grid: Array, loop: LoopSet
 
 
 def closed_record(t: CArray, w: Array, stable: bool) -> ClosedLoopMetrics:
-    """Bandwidth, peak and stability of a closed loop r -> y given on ``w``."""
+    """Bandwidth, peak and stability of a closed loop r -> y given on ``w``.
+
+    Parameters
+    ----------
+    t : (n,) ndarray of complex
+        The closed loop T(j w) (or T(e^{j w T_s})) on ``w``.
+    w : (n,) ndarray of float
+        The grid, rad/s, increasing; its first point is the low-frequency reference.
+    stable : bool
+        The configuration's stability, recorded as it is.
+
+    Returns
+    -------
+    ClosedLoopMetrics
+        The -3 dB bandwidth (Hz, :func:`fts_tool.lti.bandwidth_hz`), the peak of |T| in dB
+        relative to |T| at ``w[0]`` and its frequency (Hz), and ``closed_loop_stable``;
+        non-finite values as None.
+    """
     mag = np.abs(t)
     return ClosedLoopMetrics(bandwidth_hz=finite(bandwidth_hz(t, w)),
                              peak_db=finite(20 * np.log10(np.max(mag) / mag[0])),
@@ -177,7 +333,29 @@ def closed_record(t: CArray, w: Array, stable: bool) -> ClosedLoopMetrics:
 
 def closed_loops(blocks: dict[str, DTf] | dict[str, Tf], pw: CArray, w: Array
                   ) -> dict[str, CArray]:
-    """r -> y of every configuration from the blocks' and the plant's responses."""
+    """r -> y of every configuration from the blocks' and the plant's responses.
+
+    With C the feedback, F the feedforward, Q and Q/P_m the DOB's blocks and P the plant:
+    pid = C P / (1 + C P), pid+ff = (C + F) P / (1 + C P) and with the DOB
+    (C + F) P / (1 - Q + P (C + Q/P_m)) (F = 0 without a feedforward).
+
+    Parameters
+    ----------
+    blocks : dict of str to DTf, or dict of str to Tf
+        ``"feedback"`` and, when present, ``"feedforward"``, ``"dob_q"`` and
+        ``"dob_q_inverse_plant"``: discrete blocks for the sampled loop, continuous ones for the
+        design loop.
+    pw : (n,) ndarray of complex
+        The plant's response on ``w`` as the loop sees it (sampled: with the hold and the
+        computation delay).
+    w : (n,) ndarray of float
+        The grid, rad/s.
+
+    Returns
+    -------
+    dict of str to (n,) ndarray of complex
+        T(w) by configuration name (:func:`configuration_names`), the full one last.
+    """
     cw = blocks["feedback"].response(w)
     loop = cw * pw
     out = {"pid": loop / (1 + loop)}
@@ -204,7 +382,36 @@ def _stabilities(feedback_stable: bool, dob_stable: bool | None, ff_stable: bool
 
 def analyse_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
                      name: str | None = None) -> FeedbackAnalysis:
-    """Both loops of the module docstring, on one plant."""
+    """Both loops of the module docstring, on one plant.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (model, or FRF with ``opts.use_frf``).
+    c : Controller
+        A feedback controller (PID or custom, with optional DOB and feedforward); a PID's
+        crossover spec is added to the grids.
+    loop : LoopSettings
+        The loop that runs: discrete and continuous blocks, rate, computation and hold delays.
+    opts : VerifyOptions
+        ``use_frf`` and the FRF's declared pole counts are read.
+    name : str, optional
+        The plant's name (finds its record in a design made on several plants).
+
+    Returns
+    -------
+    FeedbackAnalysis
+        The sampled loop (grid, L, margins, record), the continuous design loop, the DOB loops'
+        records (None without a DOB), the sampled closed loops of every configuration with their
+        records, the continuous configurations' stability and the full configuration's name.
+
+    Raises
+    ------
+    InputError
+        From :func:`plant_views` (no FRF, too few lines below Nyquist, hold delay too large) or
+        :func:`checked` (a loop's stability cannot be decided, or an undeclared unstable open
+        loop).
+    """
     warnings: list[str] = []
     cb, db = loop.continuous, loop.blocks
     hint = c.specs.crossover_hz if c.specs is not None and c.specs.strategy == "pid" else None

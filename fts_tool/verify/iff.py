@@ -42,7 +42,52 @@ __all__ = ["IffAnalysis", "analyse_iff", "damping_loop_controller"]
 
 @dataclass
 class IffAnalysis:
-    """Everything measured on an IFF design."""
+    """Everything measured on an IFF design.
+
+    Attributes
+    ----------
+    fp : ForceLoopPlant
+        The plant's position and force transfer functions.
+    omega : (n,) ndarray of float
+        The sampled tracking loop's grid, rad/s.
+    loop : (n,) ndarray of complex
+        The sampled tracking loop C_t on the damped plant, on ``omega``.
+    margins : Margins
+        Its margins.
+    loop_record, continuous_record : LoopMetrics
+        Records of the sampled and of the continuous tracking loop.
+    continuous_omega : (k,) ndarray of float
+        The continuous loop's grid, rad/s.
+    continuous_loop : (k,) ndarray of complex
+        The continuous tracking loop on ``continuous_omega``.
+    damping_record : LoopMetrics
+        Margins of the analog damping loop C_d2 (G_f + beta), broken at the actuator input.
+    closed : dict of str to (n,) ndarray of complex
+        ``{"iff+pi": T}``, the sampled closed loop r -> y.
+    closed_record : ClosedLoopMetrics
+        Its bandwidth and peak; stable when the tracking and the damping loop are.
+    damping : float
+        Damping ratio of the damping loop's first mode.
+    damping_loop_stable : bool
+        Every closed-loop pole of the damping loop has Re < 0.
+    min_actuator_gain : float
+        Smallest fraction of the actuator's nominal incremental gain the damping loop
+        tolerates (g G_f + beta keeps a positive DC and high-frequency gain).
+    damped_dc_gain : float
+        DC gain of the damped plant (1.0 when it has a pole at the origin).
+    hysteresis : BoucWen or None
+        The calibrated actuator hysteresis (None: none).
+    saturation : float or None
+        The command limit, plant input units (None: none).
+    tracking : dict of str to TrackingMetrics
+        Figures of each simulated scenario.
+    traces : dict of str to SimResult
+        The simulation of each scenario.
+    spans : dict of str to float
+        Reference span of each scenario, plant output units.
+    warnings : list of str
+        Messages for the report (hysteresis below the tolerated gain).
+    """
 
     fp: ForceLoopPlant
     omega: NDArray[np.float64]
@@ -68,7 +113,19 @@ class IffAnalysis:
 
 
 def damping_loop_controller(c: Controller) -> Tf:
-    """C_d2 = K/((g_inf + beta) s) of Eq. 15."""
+    """C_d2 = K/((g_inf + beta) s) of Eq. 15.
+
+    Parameters
+    ----------
+    c : Controller
+        An IFF controller (``c.iff`` set): its gain K, feedthrough beta and the force
+        sensor's high-frequency gain g_inf (``force_hf_gain``).
+
+    Returns
+    -------
+    Tf
+        The integral damping controller K / ((g_inf + beta) s), continuous (analog).
+    """
     assert c.iff is not None
     return Tf([c.iff.gain], [c.iff.force_hf_gain + c.iff.beta, 0.0])
 
@@ -98,7 +155,44 @@ def _hysteresis_warning(c: Controller, hyst: BoucWen | None, g_min: float,
 def analyse_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
                 band_pct: float) -> IffAnalysis:
     """Margins of C_t on the damped plant (sampled and continuous), the damping loop's margins
-    and damping, and the sampled simulation."""
+    and damping, and the sampled simulation.
+
+    The damping loop is analog and checked continuous; the tracking controller C_t runs on
+    the plant damped by it (:func:`fts_tool.lti.damped_plant`), sampled at the loop's rate
+    with its computation delay. ``min_actuator_gain`` is the smallest fraction of the
+    actuator's nominal incremental gain that keeps g G_f + beta of positive DC and
+    high-frequency gain; a warning is added when the calibrated hysteresis lowers the gain
+    below it. Every scenario of ``opts.scenarios`` is simulated (IFF + PI, sampled).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant with a force-sensor output (:func:`fts_tool.systems.force_loop_plant`).
+    c : Controller
+        An IFF controller with its discrete blocks.
+    loop : LoopSettings
+        The loop that runs (rate, computation delay, blocks); its hold delay must be 0.
+    opts : VerifyOptions
+        Options with the scenario resolved (:func:`~fts_tool.verify.common.scenario_options`):
+        scenarios, hysteresis, saturation, noise, seed.
+    band_pct : float
+        Settling band of the step scenario, % of the step.
+
+    Returns
+    -------
+    IffAnalysis
+        Grids, loops, margins and records of the sampled and continuous tracking loops, the
+        damping loop's record, the closed loop ``"iff+pi"`` and its record, first-mode damping,
+        damping-loop stability, minimum actuator gain, DC gain of the damped plant, the
+        hysteresis and saturation used, and per scenario the tracking figures, trace and span.
+
+    Raises
+    ------
+    InputError
+        The controller has no discrete blocks, or the loop has a hold delay (> 0 s); also
+        from :func:`~fts_tool.verify.feedback.checked` when a loop's stability cannot be
+        decided.
+    """
     assert c.iff is not None
     if c.discrete is None:
         raise InputError("the IFF controller has no discrete blocks", where="${controller}")

@@ -21,7 +21,26 @@ def _fmt(v: float | bool | None) -> str:
 
 
 def report_junit_xml(report: Report, suite: str = "fts verify") -> str:
-    """JUnit XML of a report: one test case per check."""
+    """JUnit XML of a report: one test case per check.
+
+    Each case (class name ``fts.verify``) is named after its check (``check [plant]`` when the
+    report has several plants) and carries ``name = value unit, limit limit unit`` (``inf`` for
+    a None value), " (default gate)" for a gate and the check's detail; a failed check is a
+    ``<failure>`` whose type is the check's kind, a passed one writes the text to
+    ``<system-out>``. The report's warnings go to the suite's ``<system-err>``.
+
+    Parameters
+    ----------
+    report : Report
+        The verification report.
+    suite : str
+        Name of the ``<testsuites>`` and ``<testsuite>`` elements.
+
+    Returns
+    -------
+    str
+        The XML document, with its declaration and a final newline.
+    """
     failures = sum(not c.passed for c in report.checks)
     root = ET.Element("testsuites", name=suite, tests=str(len(report.checks)),
                       failures=str(failures))

@@ -32,7 +32,23 @@ GROWTH_FLOOR = 1e-3
 
 def error_figures(res: SimResult, sc: Scenario) -> dict[str, Array]:
     """Per batch member: max and RMS error after the scenario's settling time, in units and %
-    of span, and the peak command; NaN for a member that diverged."""
+    of span, and the peak command; NaN for a member that diverged.
+
+    Parameters
+    ----------
+    res : SimResult
+        A batch run: ``t`` (n,), ``y`` and ``u`` (b, n), error r - y.
+    sc : Scenario
+        Its scenario: the errors are taken for t >= ``sc.settle_s``; ``sc.span`` is the span
+        of the % figures.
+
+    Returns
+    -------
+    dict of str to (b,) ndarray of float
+        ``"max_abs_error_m"`` and ``"rms_error_m"`` (plant output units, whatever the key's
+        ``_m`` says), ``"max_abs_error_pct"`` and ``"rms_error_pct"`` (% of the span) and
+        ``"u_peak"`` (max |u| over the whole record, plant input units).
+    """
     keep = res.t >= sc.settle_s
     e = res.error[:, keep]
     with np.errstate(invalid="ignore"):
@@ -59,7 +75,31 @@ def _crossing_time(t: Array, y: Array, level: float) -> float | None:
 
 def step_metrics(t: Array, y: Array, amplitude: float, band_pct: float) -> StepMetrics:
     """Overshoot, 10-90 % rise time, settling time to +/- ``band_pct`` % and steady-state error
-    of the response ``y`` to a step of ``amplitude`` at t = 0 (any sign)."""
+    of the response ``y`` to a step of ``amplitude`` at t = 0 (any sign).
+
+    A negative step is measured on -y. The crossing times are interpolated linearly between
+    samples; the settling time is the first sample after the last one outside the band (the
+    record's start when none is outside); the steady-state error is |amplitude - mean(y)| over
+    the last tenth of the record.
+
+    Parameters
+    ----------
+    t : (n,) ndarray of float
+        Times, s.
+    y : (n,) ndarray of float
+        The response, plant output units.
+    amplitude : float
+        The step, plant output units (non-zero).
+    band_pct : float
+        Settling band, % of |amplitude|.
+
+    Returns
+    -------
+    StepMetrics
+        ``overshoot_pct`` (%, 0 without overshoot), ``rise_time_s`` (None when 10 % or 90 % is
+        never reached), ``settling_time_s`` (None when the last sample is still outside the
+        band), ``settling_band_pct`` and ``steady_state_error`` (output units).
+    """
     sign = 1.0 if amplitude >= 0 else -1.0
     a = abs(amplitude)
     yn = sign * np.asarray(y, float)
@@ -82,7 +122,24 @@ def step_metrics(t: Array, y: Array, amplitude: float, band_pct: float) -> StepM
 def error_growth(res: SimResult, sc: Scenario, member: int = 0) -> float | None:
     """max |e| over the last period / over the period before it (floored at
     :data:`GROWTH_FLOOR` x span); None for a step or a record shorter than two measured
-    periods."""
+    periods.
+
+    Parameters
+    ----------
+    res : SimResult
+        The run (uniformly sampled ``t``).
+    sc : Scenario
+        Its periodic scenario: period 1 / ``sc.params["frequency_hz"]``, measured from
+        ``sc.settle_s``.
+    member : int
+        Index of the batch member.
+
+    Returns
+    -------
+    float or None
+        The growth (1 in a periodic steady state, > 1 while the error grows); None for a step,
+        when less than two periods lie after the settling time, or when a period has no sample.
+    """
     if sc.name == "step":
         return None
     period = 1.0 / sc.params["frequency_hz"]
@@ -99,7 +156,29 @@ def error_growth(res: SimResult, sc: Scenario, member: int = 0) -> float | None:
 
 def tracking_record(res: SimResult, sc: Scenario, saturation: float | None,
                     band_pct: float, member: int = 0) -> TrackingMetrics:
-    """The :class:`~fts_tool.artefacts.TrackingMetrics` of one batch member."""
+    """The :class:`~fts_tool.artefacts.TrackingMetrics` of one batch member.
+
+    Parameters
+    ----------
+    res : SimResult
+        The run.
+    sc : Scenario
+        Its scenario.
+    saturation : float, optional
+        The command limit, plant input units; None: no saturated fraction is recorded.
+    band_pct : float
+        Settling band of a step, % of the step.
+    member : int
+        Index of the batch member.
+
+    Returns
+    -------
+    TrackingMetrics
+        The :func:`error_figures` of the member; unless it diverged (then only those, as None,
+        and ``diverged=True``), also the fraction of samples with |u| at the limit, the
+        :func:`error_growth` and, for a step, the :func:`step_metrics` (of the step
+        ``sc.r[-1]``).
+    """
     figs: dict[str, Any] = {k: finite(v[member]) for k, v in error_figures(res, sc).items()}
     if bool(res.diverged[member]):
         return TrackingMetrics(**figs, diverged=True)

@@ -26,7 +26,32 @@ def _finite(x: float) -> bool:
 
 
 def validate_options(opts: VerifyOptions) -> None:
-    """One InputError naming the option for the first value out of bounds."""
+    """One InputError naming the option for the first value out of bounds.
+
+    Checked: the scenarios are known and not empty; frequency and amplitude positive and
+    finite; duration in (0, :data:`MAX_DURATION_S`] s; hysteresis in [0, 0.5); saturation and
+    noise non-negative; 0 to :data:`MAX_MONTE_CARLO` Monte-Carlo samples; a seed in
+    [0, 2^32); 0 to 100 unstable poles and 0 to 3 integrators; a rate in
+    (0, :data:`MAX_RATE_HZ`] Hz; 0 to :data:`MAX_DELAY_SAMPLES` samples of computation delay;
+    a non-negative hold delay; and for the periodic scenario a positive spindle frequency,
+    3 to 100 000 revolutions, 1 to ``MAX_HARMONICS`` harmonics (and 1 with a surface), a feed
+    in [0, 1] m, and Monte-Carlo samples only when the first scenario is not the periodic one.
+
+    Parameters
+    ----------
+    opts : VerifyOptions
+        The options as given (before :func:`~fts_tool.verify.common.scenario_options`).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    InputError
+        The first value out of bounds, with ``where`` naming the option (``${frequency_hz}``,
+        ``${noise}``, ``${spindle_rpm}``, ...).
+    """
     checks = [
         (all(s in ALL_SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0,
          "scenario", f"unknown scenario in {list(opts.scenarios)}; expected "

@@ -68,6 +68,17 @@ class FormErrorMap:
 
     ``radius_m`` is the tool's radius in the middle of each revolution (a surface), else None;
     an empty or diverged bin is NaN.
+
+    Attributes
+    ----------
+    revolution : (R,) ndarray of int
+        Revolution numbers, 1 to R.
+    radius_m : (R,) ndarray of float or None
+        The tool's radius in the middle of each revolution, m.
+    angle_rad : (A,) ndarray of float
+        Centres of the angle bins, rad, in [0, 2 pi).
+    error_m : (R, A) ndarray of float
+        Mean y - r in each bin, plant output units.
     """
 
     revolution: NDArray[np.int64]
@@ -78,7 +89,21 @@ class FormErrorMap:
 
 @dataclass
 class PeriodicTrace:
-    """One configuration's run of the periodic scenario (what the plots need)."""
+    """One configuration's run of the periodic scenario (what the plots need).
+
+    Attributes
+    ----------
+    scenario : PeriodicScenario
+        The reference that was run.
+    result : SimResult
+        The simulation.
+    form_map : FormErrorMap
+        Its form error binned by revolution and angle.
+    per_revolution_max_m : (R,) ndarray of float
+        max |error| of each revolution, plant output units (NaN where not finite).
+    repetitive : bool
+        Whether the run had the repetitive controller.
+    """
 
     scenario: PeriodicScenario
     result: SimResult
@@ -89,7 +114,20 @@ class PeriodicTrace:
 
 @dataclass
 class PeriodicRun:
-    """Every configuration's figures and traces, and the nonlinearities used."""
+    """Every configuration's figures and traces, and the nonlinearities used.
+
+    Attributes
+    ----------
+    metrics : dict of str to PeriodicMetrics
+        By configuration name (the full one, and with :data:`RC_SUFFIX` the same with the
+        repetitive controller).
+    traces : dict of str to PeriodicTrace
+        The runs, by the same names.
+    saturation : float or None
+        The command limit used, plant input units (None: none).
+    hysteresis : HysteresisSettings or None
+        The hysteresis model used.
+    """
 
     metrics: dict[str, PeriodicMetrics] = field(default_factory=dict)
     traces: dict[str, PeriodicTrace] = field(default_factory=dict)
@@ -99,7 +137,21 @@ class PeriodicRun:
 
 def periodic_frequency(c: Controller, opts: VerifyOptions) -> float:
     """The revolution frequency: the option, else the repetitive controller's, else
-    ``frequency_hz``."""
+    ``frequency_hz``.
+
+    Parameters
+    ----------
+    c : Controller
+        The controller; its repetitive controller's ``frequency_hz`` is the first default.
+    opts : VerifyOptions
+        ``spindle_hz`` (Hz), else ``frequency_hz`` (resolved by
+        :func:`~fts_tool.verify.common.scenario_options`).
+
+    Returns
+    -------
+    float
+        The revolution (spindle) frequency, Hz.
+    """
     if opts.spindle_hz is not None:
         return float(opts.spindle_hz)
     if c.repetitive is not None:
@@ -110,7 +162,25 @@ def periodic_frequency(c: Controller, opts: VerifyOptions) -> float:
 
 def periodic_scenario(c: Controller, fs: float, opts: VerifyOptions) -> PeriodicScenario:
     """The periodic reference of ``opts`` (its amplitude resolved by
-    :func:`~fts_tool.verify.common.scenario_options`) sampled at ``fs``."""
+    :func:`~fts_tool.verify.common.scenario_options`) sampled at ``fs``.
+
+    Parameters
+    ----------
+    c : Controller
+        The controller (its repetitive controller's frequency is the default revolution
+        frequency, :func:`periodic_frequency`).
+    fs : float
+        Sample rate of the loop, Hz.
+    opts : VerifyOptions
+        ``revolutions``, ``amplitude`` (plant output units), ``harmonics``, ``surface`` and
+        ``feed_m`` (m per revolution).
+
+    Returns
+    -------
+    PeriodicScenario
+        The reference (a sum of harmonics, or the surface's tool path) over ``revolutions``
+        revolutions (:func:`fts_tool.sim.make_periodic_scenario`).
+    """
     assert opts.amplitude is not None, "scenario_options resolves it first"
     return make_periodic_scenario(sample_rate_hz=fs, frequency_hz=periodic_frequency(c, opts),
                                   revolutions=opts.revolutions, amplitude=opts.amplitude,
@@ -141,7 +211,39 @@ def periodic_record(res: SimResult, sc: PeriodicScenario, saturation: float | No
                     repetitive: bool, baseline_max: float | None = None,
                     surface: str | None = None, feed_m: float | None = None,
                     member: int = 0) -> PeriodicMetrics:
-    """The :class:`~fts_tool.artefacts.PeriodicMetrics` of one batch member (module doc)."""
+    """The :class:`~fts_tool.artefacts.PeriodicMetrics` of one batch member (module doc).
+
+    Parameters
+    ----------
+    res : SimResult
+        The run of the periodic scenario.
+    sc : PeriodicScenario
+        Its scenario (revolution boundaries, steady revolutions, span).
+    saturation : float, optional
+        The command limit, plant input units; None: no saturated fraction is recorded.
+    repetitive : bool
+        Whether the run had the repetitive controller (recorded).
+    baseline_max : float, optional
+        Steady-state max |error| of the run without the repetitive controller, plant output
+        units; gives ``error_ratio`` (None when it is None or not positive).
+    surface : str, optional
+        Name of the surface whose tool path is the reference (recorded).
+    feed_m : float, optional
+        Radial feed per revolution of that tool path, m (recorded).
+    member : int
+        Index of the batch member.
+
+    Returns
+    -------
+    PeriodicMetrics
+        The per-revolution max and RMS errors; unless the run diverged or its steady state
+        (the last ``sc.steady_revolutions`` revolutions) is not finite (then
+        ``diverged=True``), also the steady-state max and RMS error, the form error y - r (PV,
+        RMS), the converged revolution (1-based; None when a revolution is not finite), the
+        error ratio, the peak command, the saturated fraction and the growth from the
+        last-but-one revolution to the last (each floored at :data:`GROWTH_FLOOR` x span).
+        Errors in plant output units.
+    """
     e = res.error[member]
     bounds = sc.boundaries()
     per_max, per_rms = _per_revolution(e, bounds)
@@ -177,7 +279,27 @@ def periodic_record(res: SimResult, sc: PeriodicScenario, saturation: float | No
 
 def form_error_map(res: SimResult, sc: PeriodicScenario, member: int = 0,
                    angle_bins: int = ANGLE_BINS) -> FormErrorMap:
-    """y - r binned by revolution and angle (the mean of the samples in each bin)."""
+    """y - r binned by revolution and angle (the mean of the samples in each bin).
+
+    Parameters
+    ----------
+    res : SimResult
+        The run of the periodic scenario.
+    sc : PeriodicScenario
+        Its scenario: revolution boundaries, frequency (the angle is 2 pi F t modulo 2 pi) and
+        the tool's radius (a surface).
+    member : int
+        Index of the batch member.
+    angle_bins : int
+        Number of equal angle bins over one revolution.
+
+    Returns
+    -------
+    FormErrorMap
+        ``revolution`` (1 to ``sc.revolutions``), ``radius_m`` (mid-revolution radius, m, or
+        None), ``angle_rad`` (the bin centres, rad) and ``error_m`` of shape
+        (revolutions, ``angle_bins``), plant output units; NaN where a bin has no finite sample.
+    """
     bounds = sc.boundaries()
     n = int(bounds[-1])
     rev = np.searchsorted(bounds, np.arange(n), side="right") - 1
@@ -203,7 +325,36 @@ def form_error_map(res: SimResult, sc: PeriodicScenario, member: int = 0,
 def simulate_periodic(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions
                       ) -> PeriodicRun:
     """The periodic scenario on the full configuration, without and (when the controller
-    has one) with the repetitive controller (module docstring)."""
+    has one) with the repetitive controller (module docstring).
+
+    The hysteresis is calibrated to the input half-span max |r| / :func:`command_gain`; the
+    sensor noise (seeded with ``opts.seed``) is the same in both runs.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its model is simulated (exact ZOH equivalent with its delay).
+    c : Controller
+        A feedback controller (not IFF), with or without a repetitive controller.
+    loop : LoopSettings
+        The loop that runs.
+    opts : VerifyOptions
+        Options with the scenario resolved: the periodic reference, hysteresis, saturation,
+        noise, seed.
+
+    Returns
+    -------
+    PeriodicRun
+        By configuration name (the full one, and ``<full>+rc`` with the repetitive controller)
+        the metrics (the second with its error ratio to the first) and the traces; the
+        saturation and the hysteresis settings used.
+
+    Raises
+    ------
+    InputError
+        The controller is an IFF controller; also from :func:`exact_plants` (hold delay
+        larger than the plant's delay, direct feed-through without delay).
+    """
     if c.strategy == "iff":
         raise InputError("the periodic scenario runs the feedback loop (PID, DOB, "
                          "feedforward); found an IFF controller", where="${scenario}")
@@ -279,7 +430,28 @@ def periodic_checks(req: Requirements, periodic: dict[str, PeriodicMetrics] | No
                     span: float | None, plant: str | None = None) -> list[Check]:
     """The periodic scenario's gates on every configuration and its requirements
     (``[requirements.scenarios.periodic]``, else the general limits) on the last one (with
-    the repetitive controller when the controller has one)."""
+    the repetitive controller when the controller has one).
+
+    Parameters
+    ----------
+    req : Requirements
+        The limits (:data:`PERIODIC_LIMITS`: tracking, RMS and form errors, convergence,
+        error ratio).
+    periodic : dict of str to PeriodicMetrics, optional
+        The periodic figures by configuration (:attr:`PeriodicRun.metrics`); None or empty:
+        no checks.
+    span : float, optional
+        The reference span, plant output units: the limit of the ``error_within_span`` gate
+        (None counts as 0).
+    plant : str, optional
+        The plant's name, recorded in every check.
+
+    Returns
+    -------
+    list of Check
+        Per configuration the gates (divergence, steady-state error within the span,
+        saturation, growth), then the requirements that have a limit.
+    """
     if not periodic:
         return []
     out: list[Check] = []
@@ -318,7 +490,34 @@ def repetitive_recheck(plant: Plant, c: Controller, loop: LoopSettings, opts: Ve
     that runs (as :mod:`fts_tool.tuning.repetitive` checks it at design time): on the model,
     a grid of 8192 linear points and the analysis grid to the Nyquist frequency; on the FRF
     (``use_frf``), its lines, and above them for an FRF-only plant the bound with |T| at most
-    its largest measured value."""
+    its largest measured value.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (model, or FRF with ``opts.use_frf``).
+    c : Controller
+        A controller with a repetitive controller (``c.repetitive``).
+    loop : LoopSettings
+        The loop that runs (its blocks give T).
+    opts : VerifyOptions
+        ``use_frf`` and the FRF's declared pole counts.
+    name : str
+        The plant's name (recorded, and finds its design record).
+
+    Returns
+    -------
+    RepetitiveCheck
+        The worst condition and its frequency (Hz), the data (``"model"`` or ``"frf"``), the
+        number of points and the highest frequency checked (Hz), the bound above the FRF's
+        band (None when not needed), and ``passed``: worst <= 1 - the design margin.
+
+    Raises
+    ------
+    InputError
+        From :func:`~fts_tool.verify.feedback.plant_views` (no FRF, too few lines, hold delay
+        too large).
+    """
     assert c.repetitive is not None
     f = repetitive_filters(c)
     hint = c.specs.crossover_hz if c.specs is not None and c.specs.strategy == "pid" else None
@@ -348,7 +547,23 @@ def repetitive_recheck(plant: Plant, c: Controller, loop: LoopSettings, opts: Ve
 def repetitive_checks(rc: RepetitiveCheck | None, margin: float | None, plant: str | None
                       ) -> list[Check]:
     """A gate (the condition below 1: the loop with the repetitive controller is stable) and
-    a requirement (at or below 1 - the margin it was designed with)."""
+    a requirement (at or below 1 - the margin it was designed with).
+
+    Parameters
+    ----------
+    rc : RepetitiveCheck, optional
+        The recheck on the plant (:func:`repetitive_recheck`); None: no checks.
+    margin : float, optional
+        The repetitive controller's design margin; None: no checks.
+    plant : str, optional
+        The plant's name, recorded in both checks.
+
+    Returns
+    -------
+    list of Check
+        ``repetitive_stable`` (gate, worst < 1) and ``repetitive_condition`` (requirement,
+        worst <= 1 - ``margin``); empty when ``rc`` or ``margin`` is None.
+    """
     if rc is None or margin is None:
         return []
     where = f"max |Q H (1 - k L T)| at {rc.worst_hz:.4g} Hz on the {rc.data}"

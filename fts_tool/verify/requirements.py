@@ -59,6 +59,55 @@ class Requirements:
     apply to the ``step`` scenario (``settling_band_pct`` is the band of the settling time,
     % of the step; ``steady_state_error_max`` is in plant output units); the periodic keys
     (:data:`PERIODIC_KEYS`) apply to the ``periodic`` scenario's steady state.
+
+    Attributes
+    ----------
+    gain_margin_min : float, optional
+        Minimum gain margin, absolute (>= 1): |log gm| >= log of it.
+    gain_margin_min_db : float, optional
+        Minimum gain margin, dB (on |gain margin in dB|).
+    phase_margin_min_deg : float, optional
+        Minimum |phase margin|, deg (at most 180).
+    crossover_min_hz : float, optional
+        Minimum lowest gain crossover, Hz.
+    bandwidth_min_hz : float, optional
+        Minimum -3 dB bandwidth of the full configuration, Hz.
+    delay_margin_min_s : float, optional
+        Minimum delay margin, s.
+    stability_margin_min : float, optional
+        Minimum of min |1 + L| = 1/Ms, in (0, 1].
+    tracking_error_max_m, rms_error_max_m : float, optional
+        Maximum max |r - y| and RMS error of the full configuration in every scenario, plant
+        output units (m for a length).
+    dob_gain_margin_min, dob_phase_margin_min_deg : float, optional
+        The margins of the loop broken at the plant input with the DOB (absolute, deg).
+    damping_loop_gain_margin_min, damping_loop_phase_margin_min_deg : float, optional
+        The margins of the IFF damping loop (absolute, deg).
+    inner_loop_margins : bool
+        Hold the inner loops to the feedback loop's margins when their own are not given.
+    damping_min : float, optional
+        Minimum damping ratio of the IFF damping loop's first mode.
+    monte_carlo_stable_fraction_min : float, optional
+        Minimum fraction of stable Monte-Carlo samples, in (0, 1].
+    overshoot_max_pct, rise_time_max_s, settling_time_max_s : float, optional
+        Step scenario: maximum overshoot (%), 10-90 % rise time (s) and settling time (s).
+    settling_band_pct : float
+        Band of the settling time, % of the step, in (0, 100) (default 2).
+    steady_state_error_max : float, optional
+        Step scenario: maximum steady-state error, plant output units.
+    form_error_pv_max_m, form_error_rms_max_m : float, optional
+        Periodic scenario: maximum PV and RMS of the form error y - r, plant output units.
+    convergence_revolutions_max : float, optional
+        Periodic scenario: latest revolution from which the error must stay converged.
+    error_ratio_max : float, optional
+        Periodic scenario: maximum steady-state max |error| with the repetitive controller /
+        without it.
+    scenarios : dict of str to dict of str to float
+        Per-scenario overrides (``[requirements.scenarios.<name>]``) of the tracking, step and
+        periodic keys.
+    source : str
+        Where the limits came from: the file's path, ``"controller specs"``, ``"options"``
+        (or ``"<source>+options"``), or ``"none"``.
     """
 
     gain_margin_min: float | None = None
@@ -178,7 +227,27 @@ def _scenario_tables(value: Any, where: str) -> dict[str, dict[str, float]]:
 
 
 def only_table(data: dict[str, Any], name: str, where: str) -> dict[str, Any]:
-    """The one top-level table ``[name]`` of a decoded TOML file (any other is an error)."""
+    """The one top-level table ``[name]`` of a decoded TOML file (any other is an error).
+
+    Parameters
+    ----------
+    data : dict
+        The decoded TOML document.
+    name : str
+        The expected table (``"requirements"``, ``"surface"``).
+    where : str
+        Where the data came from (the file's path), for the error messages.
+
+    Returns
+    -------
+    dict
+        The table ``data[name]``.
+
+    Raises
+    ------
+    InputError
+        The document has another top-level key, or ``[name]`` is missing or not a table.
+    """
     unknown_top = set(data) - {name}
     if unknown_top:
         raise InputError(f"unknown table(s) {sorted(unknown_top)}; expected [{name}]",
@@ -226,7 +295,24 @@ def load_requirements(path: str | os.PathLike[str]) -> Requirements:
 
 
 def requirements_from_specs(specs: PidSpecs | IffSpecs | None) -> Requirements:
-    """The controller artefact's own design specs as requirements."""
+    """The controller artefact's own design specs as requirements.
+
+    A PID's specs give the gain margin (absolute), phase margin (deg), crossover (as the
+    minimum crossover, Hz) and, with a max sensitivity Ms, the stability margin 1/Ms. An IFF's
+    specs give the phase margin (deg), the gain margin (dB) and, unless the design is
+    classical, the damping target less 0.01 as the minimum damping.
+
+    Parameters
+    ----------
+    specs : PidSpecs or IffSpecs or None
+        The controller's ``specs``.
+
+    Returns
+    -------
+    Requirements
+        With ``source="controller specs"``; no limits (``source="none"``) for None or another
+        kind of specs.
+    """
     if isinstance(specs, PidSpecs):
         return Requirements(gain_margin_min=specs.gain_margin,
                             phase_margin_min_deg=specs.phase_margin_deg,

@@ -34,10 +34,11 @@ class LoopSettings:
     Attributes
     ----------
     sample_rate_hz : float
+        Rate of the sampled loop, Hz.
     computation_delay_samples : int
         m: the command computed from sample k is applied at sample k + m.
     hold_delay_s : float
-        Delay the plant model already carries for the hold it was identified through.
+        Delay the plant model already carries for the hold it was identified through, s.
     blocks : dict of str to DTf
         The discrete blocks that run ("feedback", "dob_q", "dob_q_inverse_plant",
         "feedforward", "iff").
@@ -107,7 +108,20 @@ def _delay_samples(c: Controller, opts: VerifyOptions) -> int:
 
 
 def hold_delay_for(c: Controller, opts: VerifyOptions) -> float:
-    """The hold delay: the option, else the controller's design record, else 0."""
+    """The hold delay: the option, else the controller's design record, else 0.
+
+    Parameters
+    ----------
+    c : Controller
+        The controller; ``c.design.hold_delay_s`` is the first default.
+    opts : VerifyOptions
+        ``hold_delay_s`` (s); None for the default.
+
+    Returns
+    -------
+    float
+        The delay the plant model already carries for the hold it was identified through, s.
+    """
     if opts.hold_delay_s is not None:
         return float(opts.hold_delay_s)
     if c.design is not None:
@@ -128,7 +142,29 @@ def exported_block(name: str, block: DiscreteBlock, dt: float, notes: list[str])
     and the simulation run), else (none given) its num/den. A num/den that departs from
     the sections is said in ``notes``: an expanded polynomial of high order with roots
     clustered near z = 1 does not hold them in double precision (and before issue 29 a
-    strictly proper block's sections were one sample early)."""
+    strictly proper block's sections were one sample early).
+
+    The two are compared at 400 log-spaced frequencies from 1e-5 to 0.4999 of the sample rate;
+    a relative difference above :data:`SECTIONS_RTOL` adds the note.
+
+    Parameters
+    ----------
+    name : str
+        The block's name (``"feedback"``, ``"dob_q"``, ...), for the note.
+    block : DiscreteBlock
+        The exported block: ``num``/``den`` (descending powers of z, normalised here by the
+        leading denominator coefficient) and optional ``sos``.
+    dt : float
+        Sample period, s.
+    notes : list of str
+        Appended to in place when num/den and sections disagree.
+
+    Returns
+    -------
+    DTf
+        The sections (an :class:`~fts_tool.lti.SosDTf`) when the block has them, else the
+        normalised num/den.
+    """
     poly = _as_dtf(block.num, block.den, dt)
     if not block.sos:
         return poly
@@ -156,7 +192,30 @@ def _discretised(t: Tf, fs: float) -> DTf:
 
 
 def resolve_loop(c: Controller, opts: VerifyOptions) -> LoopSettings:
-    """The :class:`LoopSettings` of ``c`` under ``opts`` (see the module docstring)."""
+    """The :class:`LoopSettings` of ``c`` under ``opts`` (see the module docstring).
+
+    Parameters
+    ----------
+    c : Controller
+        The controller artefact: discrete blocks, design record, specs, continuous blocks.
+    opts : VerifyOptions
+        ``sample_rate_hz``, ``computation_delay_samples`` and ``hold_delay_s``; each None for
+        the controller's (design record, else specs, else the default).
+
+    Returns
+    -------
+    LoopSettings
+        Rate (Hz), computation delay (samples), hold delay (s) and where it came from, the
+        discrete blocks that run (exported, or Tustin at the rate when the controller has
+        none), the continuous blocks (only the feedback for IFF) and the notes on what was
+        assumed.
+
+    Raises
+    ------
+    InputError
+        ``opts.sample_rate_hz`` differs from the rate of the controller's discrete blocks, or
+        the discrete blocks lack one of the controller's DOB or feedforward blocks.
+    """
     notes: list[str] = []
     fs = _rate(c, opts, notes)
     cont = _continuous_blocks(c) if c.strategy != "iff" else {"feedback": feedback_model(c)}
@@ -178,7 +237,27 @@ def resolve_loop(c: Controller, opts: VerifyOptions) -> LoopSettings:
 def plant_delay_after_hold(model: Tf, hold_delay_s: float,
                            where: str = "${hold_delay_s}") -> float:
     """The plant delay the exact hold adds to: the model's delay minus the hold delay
-    (``where`` names where the hold delay came from)."""
+    (``where`` names where the hold delay came from).
+
+    Parameters
+    ----------
+    model : Tf
+        The plant's continuous model, with its delay (``delay_s``, s).
+    hold_delay_s : float
+        The delay the model carries for the hold it was identified through, s.
+    where : str
+        The error's ``where`` (the option, or the controller's design record).
+
+    Returns
+    -------
+    float
+        model.delay_s - hold_delay_s, s, clipped at 0 (a rounding below zero).
+
+    Raises
+    ------
+    InputError
+        The hold delay exceeds the model's delay by more than 1e-12 max(1, hold_delay_s) s.
+    """
     rest = model.delay_s - hold_delay_s
     if rest < -1e-12 * max(1.0, hold_delay_s):
         raise InputError(f"expected a hold delay no larger than the plant's delay "

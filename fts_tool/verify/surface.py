@@ -112,7 +112,32 @@ def _polar(table: Any, where: str) -> PolarMap:
 
 
 def surface_from_dict(data: dict[str, Any], where: str = "${surface}") -> Surface:
-    """A :class:`fts_tool.sim.Surface` from the decoded TOML (module docstring)."""
+    """A :class:`fts_tool.sim.Surface` from the decoded TOML (module docstring).
+
+    Parameters
+    ----------
+    data : dict
+        The decoded TOML document; its only top-level table is ``[surface]``.
+    where : str
+        Where it came from (the file's path), for the error messages.
+
+    Returns
+    -------
+    Surface
+        The aperture radius (m), the terms, the polar height map (or None) and the name
+        (default ``"surface"``).
+
+    Raises
+    ------
+    InputError
+        Another top-level table or an unknown key; an aperture radius that is missing, not a
+        finite number or not positive; terms that are not a list of tables, of an unknown
+        kind, with an unknown or missing key, a non-finite value or a non-positive period or
+        radius; a polar map with an unknown key, fewer than two radii or angles, radii or
+        angles not increasing, a negative one or an angle of 2 pi or more, or heights that
+        are not one row per radius of one finite value per angle; neither terms nor a polar
+        map; a name that is not a string.
+    """
     table = only_table(data, "surface", where)
     unknown = set(table) - {"name", "aperture_radius_m", "terms", "polar"}
     if unknown:
@@ -137,5 +162,22 @@ def surface_from_dict(data: dict[str, Any], where: str = "${surface}") -> Surfac
 
 
 def load_surface(path: str | os.PathLike[str]) -> Surface:
-    """Read a surface file (module docstring)."""
+    """Read a surface file (module docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file, SI units (m, rad).
+
+    Returns
+    -------
+    Surface
+        The surface (:func:`surface_from_dict`).
+
+    Raises
+    ------
+    InputError
+        The file cannot be read or is not TOML (:func:`fts_tool.io.read_toml`), or its
+        content is invalid (:func:`surface_from_dict`).
+    """
     return surface_from_dict(read_toml(path), str(path))

@@ -65,7 +65,34 @@ DIVERGENCE_SPANS = 1e3  # a run is stopped when |y| exceeds this many reference 
 
 def exact_plants(models: list[Tf] | list[ZohPlant], loop: LoopSettings) -> DiscretePlant:
     """The exact sampled plants (ZOH equivalent with the delay line) of a batch (continuous
-    models, or their ZOH equivalents already computed)."""
+    models, or their ZOH equivalents already computed).
+
+    One sample of each plant's whole-sample delay is kept in its state space (it removes the
+    feed-through D from the output); the rest is the batch's input delay, run as a ring
+    buffer by the simulation.
+
+    Parameters
+    ----------
+    models : list of Tf or list of ZohPlant
+        The batch: continuous models with their delay (the hold delay of ``loop`` is taken off
+        it, :func:`~fts_tool.verify.sampling.plant_delay_after_hold`), or ZOH equivalents at
+        the loop's rate.
+    loop : LoopSettings
+        Rate (Hz) and hold delay (s) of the loop.
+
+    Returns
+    -------
+    DiscretePlant
+        The stacked state spaces, (b, n, n) etc., with the common input delay in samples.
+
+    Raises
+    ------
+    InputError
+        A plant has direct feed-through and no delay (its sampled output would depend on the
+        command of the same sample); the plants' delays differ by whole samples; the hold
+        delay exceeds a model's delay; the plants are not all of the same order
+        (:func:`fts_tool.sim.stack_plants`).
+    """
     out, rings = [], set()
     for mdl in models:
         zp = mdl if isinstance(mdl, ZohPlant) else zoh_plant(
@@ -88,7 +115,24 @@ def exact_plants(models: list[Tf] | list[ZohPlant], loop: LoopSettings) -> Discr
 
 
 def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:
-    """The reference profile ``name`` sampled at ``fs``."""
+    """The reference profile ``name`` sampled at ``fs``.
+
+    Parameters
+    ----------
+    name : {"sine", "triangle", "step", "cutting"}
+        The scenario (:data:`fts_tool.sim.SCENARIOS`).
+    fs : float
+        Sample rate of the loop, Hz.
+    opts : VerifyOptions
+        Options with the frequency (Hz) and amplitude (plant output units) resolved
+        (:func:`~fts_tool.verify.common.scenario_options`); ``duration_s``,
+        ``disturbance_amplitude`` (plant input units) and ``seed`` are passed on.
+
+    Returns
+    -------
+    Scenario
+        Time, reference, disturbance, settling time and span (:func:`fts_tool.sim.make_scenario`).
+    """
     return make_scenario(name, sample_rate_hz=fs, frequency_hz=opts.reference_frequency_hz,
                          amplitude=opts.reference_amplitude, duration_s=opts.duration_s,
                          disturbance_amplitude=opts.disturbance_amplitude, seed=opts.seed)
@@ -96,12 +140,39 @@ def scenario(name: str, fs: float, opts: VerifyOptions) -> Scenario:
 
 def run_form(block: DTf) -> Any:
     """A block as the simulation runs it: its second-order sections when it has them (what
-    the exported C code runs), else (num, den)."""
+    the exported C code runs), else (num, den).
+
+    Parameters
+    ----------
+    block : DTf
+        A discrete block (an :class:`~fts_tool.lti.SosDTf` has sections).
+
+    Returns
+    -------
+    ndarray or tuple of ndarray
+        The (k, 6) array of sections [b0, b1, b2, 1, a1, a2], or the (num, den) coefficient
+        arrays in descending powers of z.
+    """
     return np.asarray(block.sections) if isinstance(block, SosDTf) else (block.num, block.den)
 
 
 def configurations(loop: LoopSettings) -> dict[str, dict[str, Any]]:
-    """pid, pid+ff, pid+ff+dob (as the blocks allow): the extra blocks of each."""
+    """pid, pid+ff, pid+ff+dob (as the blocks allow): the extra blocks of each.
+
+    Parameters
+    ----------
+    loop : LoopSettings
+        Its discrete blocks; ``"feedforward"``, ``"dob_q"`` and ``"dob_q_inverse_plant"`` are
+        read.
+
+    Returns
+    -------
+    dict of str to dict
+        Configuration name -> the keyword arguments that add its blocks to
+        :func:`fts_tool.sim.simulate_pid`, in :func:`run_form`: ``{}`` for pid,
+        ``feedforward`` for pid+ff, and ``feedforward`` (when there is one) and
+        ``dob`` = (Q, Q/P_m) for pid+ff+dob or pid+dob. The full configuration is last.
+    """
     b = {k: run_form(v) for k, v in loop.blocks.items()}
     configs: dict[str, dict[str, Any]] = {"pid": {}}
     if "feedforward" in b:
@@ -116,7 +187,36 @@ def configurations(loop: LoopSettings) -> dict[str, dict[str, Any]]:
 def run_pid_batch(dplant: DiscretePlant, sc: Scenario, loop: LoopSettings,
                   extra: dict[str, Any], hyst: BoucWen | None, sat: float | None,
                   noise: NDArray[np.float64] | None) -> SimResult:
-    """One sampled closed-loop run of a batch of plants."""
+    """One sampled closed-loop run of a batch of plants.
+
+    The feedback block of ``loop`` runs with its computation delay; a member whose |y| exceeds
+    :data:`DIVERGENCE_SPANS` x the scenario's span is stopped (diverged).
+
+    Parameters
+    ----------
+    dplant : DiscretePlant
+        The batch of exact sampled plants (:func:`exact_plants`).
+    sc : Scenario
+        The reference and the input disturbance.
+    loop : LoopSettings
+        Rate, computation delay and the feedback block.
+    extra : dict
+        Further keyword arguments of :func:`fts_tool.sim.simulate_pid`: the configuration's
+        blocks (:func:`configurations`), and ``repetitive`` for a plug-in repetitive
+        controller.
+    hyst : BoucWen, optional
+        Hysteresis on the plant input; None for none.
+    sat : float, optional
+        Command limit, plant input units; None for none.
+    noise : ndarray of float, optional
+        Sensor noise added to the measured output, (b, n) for the b plants, plant output
+        units; None for none.
+
+    Returns
+    -------
+    SimResult
+        Time, reference and the batch's outputs and commands, (b, n).
+    """
     return sim_pid(dplant, sc.r, sc.disturbance, feedback=run_form(loop.blocks["feedback"]),
                    hysteresis=hyst,
                    saturation=sat, noise=noise,
@@ -127,7 +227,24 @@ def run_pid_batch(dplant: DiscretePlant, sc: Scenario, loop: LoopSettings,
 
 @dataclass
 class FeedbackRun:
-    """Errors and traces of every configuration and scenario."""
+    """Errors and traces of every configuration and scenario.
+
+    Attributes
+    ----------
+    tracking : dict of str to dict of str to TrackingMetrics
+        configuration -> scenario -> figures of the sampled run.
+    continuous : dict of str to dict of str to TrackingMetrics
+        configuration -> scenario -> periodic steady state of the continuous loop (stable
+        configurations, sine and triangle only).
+    traces : dict of str to dict of str to SimResult
+        configuration -> scenario -> the simulation.
+    spans : dict of str to float
+        Reference span of each scenario, plant output units.
+    saturation : float or None
+        The command limit used, plant input units (None: none).
+    hysteresis : HysteresisSettings or None
+        The hysteresis model used.
+    """
 
     tracking: dict[str, dict[str, TrackingMetrics]] = field(default_factory=dict)
     continuous: dict[str, dict[str, TrackingMetrics]] = field(default_factory=dict)
@@ -139,14 +256,59 @@ class FeedbackRun:
 
 def hysteresis_settings(opts: VerifyOptions, hyst: BoucWen | None, half_span: float | None
                         ) -> HysteresisSettings:
-    """The artefact record of the hysteresis model used."""
+    """The artefact record of the hysteresis model used.
+
+    Parameters
+    ----------
+    opts : VerifyOptions
+        ``hysteresis``, the strength (fraction of span).
+    hyst : BoucWen, optional
+        The calibrated model, whose parameters are recorded; None when there is none.
+    half_span : float, optional
+        The input half-span it was calibrated to, plant input units (None: not recorded).
+
+    Returns
+    -------
+    HysteresisSettings
+        Strength, half-span and the Bouc-Wen parameters.
+    """
     return HysteresisSettings(strength=opts.hysteresis, input_half_span=half_span,
                               **(hyst.as_dict() if hyst else {}))
 
 
 def simulate_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
                       band_pct: float, continuous_stable: dict[str, bool]) -> FeedbackRun:
-    """Every configuration on every scenario, sampled as the controller runs."""
+    """Every configuration on every scenario, sampled as the controller runs.
+
+    Each scenario of ``opts.scenarios`` (not the periodic one) is run on the plant's exact
+    sampled model for every configuration (:func:`configurations`), with the hysteresis
+    calibrated to amplitude / :func:`~fts_tool.verify.common.command_gain`, the saturation and
+    the seeded sensor noise (the same noise for every configuration of a scenario); with
+    ``opts.continuous`` the continuous configurations' periodic steady state is added
+    (:func:`continuous_errors`).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its model is simulated.
+    c : Controller
+        The feedback controller (its blocks are those of ``loop``).
+    loop : LoopSettings
+        The loop that runs.
+    opts : VerifyOptions
+        Options with the scenario resolved (:func:`~fts_tool.verify.common.scenario_options`).
+    band_pct : float
+        Settling band of the step scenario, % of the step.
+    continuous_stable : dict of str to bool
+        Stability of each continuous configuration: only stable ones get continuous figures.
+
+    Returns
+    -------
+    FeedbackRun
+        Tracking figures and traces by configuration and scenario, the continuous figures,
+        the span of each scenario (plant output units), the saturation and the hysteresis
+        settings.
+    """
     model = plant_model(plant)
     dplant = exact_plants([model], loop)
     gain = command_gain(model, opts)
@@ -188,7 +350,28 @@ def _harmonics(sc: Scenario, fs: float) -> tuple[NDArray[np.float64], NDArray[np
 def continuous_errors(model: Tf, loop: LoopSettings, sc: Scenario,
                       stable: dict[str, bool], points: int = 4096
                       ) -> dict[str, TrackingMetrics]:
-    """Periodic steady-state error of each stable continuous configuration (module doc)."""
+    """Periodic steady-state error of each stable continuous configuration (module doc).
+
+    Parameters
+    ----------
+    model : Tf
+        The plant's continuous model, with its delay (exact, no Pade).
+    loop : LoopSettings
+        Its continuous blocks and its rate (the triangle's harmonics are kept below the Nyquist
+        frequency).
+    sc : Scenario
+        The scenario; only ``"sine"`` and ``"triangle"`` have continuous figures.
+    stable : dict of str to bool
+        Stability of each continuous configuration; an unstable or unlisted one is left out.
+    points : int
+        Samples of one period at which the steady-state error is evaluated.
+
+    Returns
+    -------
+    dict of str to TrackingMetrics
+        By configuration: max and RMS error (plant output units) and both in % of the span;
+        empty for a step or cutting scenario.
+    """
     harm = _harmonics(sc, loop.sample_rate_hz)
     if harm is None:
         return {}
@@ -210,7 +393,26 @@ def continuous_errors(model: Tf, loop: LoopSettings, sc: Scenario,
 
 
 def iff_oversampling(c: Controller, fp: ForceLoopPlant, fs: float) -> int:
-    """Inner-rate factor so the damping loop's fastest pole is below a tenth of the rate."""
+    """Inner-rate factor so the damping loop's fastest pole is below a tenth of the rate.
+
+    The fastest of the damping loop's closed-loop poles and |K beta / (g_inf + beta)| (the
+    pole of C_d2 with beta fed back around it), both rad/s, is held below a tenth of the
+    inner rate: |p| <= 2 pi n fs / 10.
+
+    Parameters
+    ----------
+    c : Controller
+        An IFF controller (``c.iff`` set).
+    fp : ForceLoopPlant
+        The nominal position and force plants.
+    fs : float
+        Sample rate of the tracking loop, Hz.
+
+    Returns
+    -------
+    int
+        n >= 1: the damping loop runs at n ``fs``.
+    """
     assert c.iff is not None
     fastest = float(np.max(np.abs(damping_loop_poles(fp, c.iff.gain, c.iff.beta))))
     fastest = max(fastest, abs(c.iff.gain * c.iff.beta / (c.iff.force_hf_gain + c.iff.beta)))
@@ -220,7 +422,36 @@ def iff_oversampling(c: Controller, fp: ForceLoopPlant, fs: float) -> int:
 def simulate_iff_loop(fp: ForceLoopPlant, samples: list[ForceLoopPlant], sc: Scenario,
                       c: Controller, hyst: BoucWen | None, sat: float | None,
                       opts: VerifyOptions, loop: LoopSettings) -> SimResult:
-    """IFF + structured PI, sampled; sensor noise on the position measurement (seeded)."""
+    """IFF + structured PI, sampled; sensor noise on the position measurement (seeded).
+
+    The plants are discretised (ZOH) and the IFF controller (Tustin) at the inner rate
+    n fs (:func:`iff_oversampling` of ``fp``); the tracking block of ``loop`` runs at fs with
+    its computation delay.
+
+    Parameters
+    ----------
+    fp : ForceLoopPlant
+        The nominal plant, which sets the inner rate.
+    samples : list of ForceLoopPlant
+        The batch to simulate (``[fp]``, or the Monte-Carlo samples), all of one order.
+    sc : Scenario
+        The reference and the input disturbance.
+    c : Controller
+        The IFF controller (``c.iff``: its controller C_hat).
+    hyst : BoucWen, optional
+        Hysteresis on the actuator input; None for none.
+    sat : float, optional
+        Command limit, plant input units; None for none.
+    opts : VerifyOptions
+        ``noise_rms`` (plant output units, 0 = none) and ``seed``.
+    loop : LoopSettings
+        Rate, computation delay and the tracking block.
+
+    Returns
+    -------
+    SimResult
+        Time, reference and the batch's outputs and commands, (len(samples), n).
+    """
     assert c.iff is not None
     fs = loop.sample_rate_hz
     n_over = iff_oversampling(c, fp, fs)
