@@ -15,7 +15,30 @@ __all__ = ["loop_bode"]
 
 def loop_bode(omega: NDArray[np.float64], L: NDArray[np.complex128], margins: Margins,
               title: str = "loop") -> Any:
-    """|L| (dB) and phase (deg) over frequency (Hz), crossovers marked."""
+    """|L| (dB) and phase (deg) over frequency (Hz), crossovers marked.
+
+    The phase is unwrapped; dashed vertical lines mark the gain crossover of the reported
+    phase margin (C1) and the phase crossover of the reported gain margin (C3) when finite;
+    the title gives GM (dB, ``inf`` without a phase crossing), PM (deg) and the lowest gain
+    crossover (Hz).
+
+    Parameters
+    ----------
+    omega : (n,) ndarray of float
+        The grid, rad/s (shown in Hz).
+    L : (n,) ndarray of complex
+        The loop on ``omega``.
+    margins : Margins
+        The loop's margins (:func:`fts_tool.lti.loop_margins`).
+    title : str
+        Start of the figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes sharing a log frequency axis: magnitude (dB, 0 dB line) and phase (deg,
+        -180 deg line).
+    """
     f = omega / (2 * np.pi)
     fig = new_figure(figsize=(7, 6))
     a1, a2 = fig.subplots(2, 1, sharex=True)

@@ -13,7 +13,21 @@ __all__ = ["fe_figures"]
 
 
 def fe_figures(fe: FeResult) -> dict[str, Any]:
-    """``{"fe_mesh": Figure, "fe_mode1": Figure}`` of a check run with ``keep_mesh``."""
+    """``{"fe_mesh": Figure, "fe_mode1": Figure}`` of a check run with ``keep_mesh``.
+
+    Parameters
+    ----------
+    fe : FeResult
+        A 2D FE run made with ``keep_mesh=True`` (its ``mesh`` (points (2, N) in m, triangles
+        (3, M)) and ``mode_shape`` (2, N) are set).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        ``"fe_mesh"``: the triangulation in mm; ``"fe_mode1"``: the mesh deformed by the first
+        mode shape (scaled to 8 % of the mesh's extent), coloured by the normalised
+        displacement magnitude.
+    """
     prepare_matplotlib()
     from matplotlib.tri import Triangulation
 

@@ -121,6 +121,19 @@ def inline_svg(fig: Any, prefix: str) -> str:
     The XML prologue is dropped, the creation date is left out (the same figure gives the same
     text) and every ``id`` and reference is prefixed with ``prefix`` so that several figures on
     one page do not share ids. Text is drawn as paths, so no font is needed.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to render.
+    prefix : str
+        Unique on the page (``"fig1"``, ``"fig2"``, ...): prefixes every id and is the SVG
+        hash salt, so the output is deterministic.
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element's markup.
     """
     import matplotlib
 

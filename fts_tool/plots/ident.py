@@ -15,7 +15,25 @@ __all__ = ["ident_bode"]
 
 
 def ident_bode(plant: Plant) -> Any:
-    """Magnitude and phase of the measured FRF and of the model, and the coherence."""
+    """Magnitude and phase of the measured FRF and of the model, and the coherence.
+
+    The model is drawn on a grid refined at its resonances over the FRF's band; a ±2σ band
+    around it when the fit records the model's magnitude standard deviation at every line;
+    a coherence axis when the FRF has one, and an axis of the order scan's fit and validation
+    NRMSE against the number of poles when the fit made one.
+
+    Parameters
+    ----------
+    plant : Plant
+        An identified plant: its ``frf``, ``fit`` and ``model`` must all be set.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitude (dB re 1 output unit per input unit), phase (deg), optional coherence and
+        optional order scan, over frequency in Hz; the title gives the model structure, the
+        NRMSE (%) and the fitted band (Hz).
+    """
     frf, fit = plant.frf, plant.fit
     assert frf is not None and fit is not None and plant.model is not None
     f = np.asarray(frf.freq_hz)

@@ -13,7 +13,19 @@ __all__ = ["convergence", "mode_shape"]
 
 
 def convergence(history: list[float]) -> Any:
-    """Best objective per generation."""
+    """Best objective per generation.
+
+    Parameters
+    ----------
+    history : list of float
+        The best (normalised) objective O of Eq. 3 after each generation of the differential
+        evolution (:attr:`fts_tool.mechanism.run.OptimizeRun.history`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The objective against the generation number (from 1).
+    """
     fig = new_figure(figsize=(6, 3.6))
     ax = fig.subplots()
     ax.plot(np.arange(1, len(history) + 1), history, color="C0")
@@ -25,7 +37,25 @@ def convergence(history: list[float]) -> Any:
 
 
 def mode_shape(run: OptimizeRun, *, mode: int = 0) -> Any:
-    """Undeformed outline, static deflection under the PEA, and mode ``mode`` (scaled)."""
+    """Undeformed outline, static deflection under the PEA, and mode ``mode`` (scaled).
+
+    Two panels, in mm: the static deflection at full stroke and the mode shape, each drawn
+    over the undeformed elements (grey) with hinges red, beams blue and rigid links black,
+    scaled to 12 % of the mechanism's extent; grounded nodes are squares.
+
+    Parameters
+    ----------
+    run : OptimizeRun
+        An optimisation result whose performance has the shapes and node coordinates (first
+        design of the batch).
+    mode : int
+        Index of the mode, 0 for the first; the title gives the frequency (Hz) only for mode 0.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The two panels side by side.
+    """
     mech, perf = run.mechanism, run.performance
     assert perf.coordinates is not None and perf.mode_shapes is not None
     assert perf.static_shape is not None

@@ -13,7 +13,25 @@ __all__ = ["pid_nyquist"]
 
 
 def pid_nyquist(design: PidDesign) -> Any:
-    """The Nyquist curve of L with the unit circle, l1, l2 and -1/g_m."""
+    """The Nyquist curve of L with the unit circle, l1, l2 and -1/g_m.
+
+    L is drawn in two colours, up to and above the crossover spec; l1 passes through -1/g_m
+    (marked with a red dot on the real axis) and the unit-circle point at -180 deg + phi_m,
+    l2 is the tangent to the unit circle at its tangent point; the view is fixed to
+    Re in [-2.5, 1.5], Im in [-3, 1].
+
+    Parameters
+    ----------
+    design : PidDesign
+        A result of :func:`fts_tool.tuning.tune_pid`: its loop on the design grid, its
+        constraint lines, crossover spec and margins.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The Nyquist plane with the title giving GM (absolute and dB), PM (deg) and the lowest
+        gain crossover (Hz).
+    """
     L = design.loop()
     low = design.omega <= design.crossover_rad_s
     lines = design.lines

@@ -209,7 +209,22 @@ def verify_figures(result: VerifyResult, *, absolute_paths: bool = False,
 
 
 def report_markdown(report: Report, figure_files: list[str]) -> str:
-    """``report.md``: the checks table, the warnings and the figures."""
+    """``report.md``: the checks table, the warnings and the figures.
+
+    Parameters
+    ----------
+    report : Report
+        The verification report: its loop settings, checks (``inf`` for a None value), block
+        stability and warnings are listed.
+    figure_files : list of str
+        File names of the figures, relative to the report's directory; each is embedded as an
+        image whose alt text is the name without its extension.
+
+    Returns
+    -------
+    str
+        The Markdown document, ending with a newline.
+    """
     lines = ["# fts verify report", "", f"**{'PASSED' if report.passed else 'FAILED'}**", "",
              f"Loop: {report.settings.loop}, {report.settings.sample_rate_hz} Hz, "
              f"{report.settings.computation_delay_samples} sample(s) of computation delay.", "",
