@@ -17,7 +17,19 @@ class Frozen(BaseModel):
 
 
 def unit(symbol: str) -> JsonDict:
-    """``json_schema_extra`` declaring a field's unit in the JSON Schema."""
+    """``json_schema_extra`` declaring a field's unit in the JSON Schema.
+
+    Parameters
+    ----------
+    symbol : str
+        The unit's symbol as written in the schema, e.g. ``"Hz"``, ``"rad/s"``, ``"s"``.
+
+    Returns
+    -------
+    JsonDict
+        ``{"unit": symbol}``, to pass as ``Field(json_schema_extra=...)``; the field's schema then
+        carries a ``"unit"`` key.
+    """
     return {"unit": symbol}
 
 

@@ -38,7 +38,24 @@ def _pick(d: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
 
 
 def upgrade_controller_v1(data: dict[str, Any]) -> dict[str, Any]:
-    """``fts.controller/1`` -> ``fts.controller/2`` (typed specs and sub-records)."""
+    """``fts.controller/1`` -> ``fts.controller/2`` (typed specs and sub-records).
+
+    The free ``specs`` dictionary becomes a typed record of the known PID or IFF keys (its
+    ``strategy`` taken from the top-level ``strategy``; other keys are dropped), or ``None`` when
+    the strategy is neither or the specs are empty. ``predicted.damping`` is renamed
+    ``predicted.closed_loop_damping``, and an empty ``iff.closed_form``, ``iff.numerical`` or
+    ``tracking.integral`` becomes ``None``.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.controller/1`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        The same artefact as ``fts.controller/2`` JSON, ``schema`` set to ``"fts.controller/2"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.controller/2"
     specs = d.get("specs") or {}
@@ -62,7 +79,18 @@ def upgrade_controller_v1(data: dict[str, Any]) -> dict[str, Any]:
 def upgrade_controller_v2(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.controller/2`` -> ``fts.controller/3``: version 3 only adds optional records
     (structure, design, the computation delay and the method in the specs, as the paper's
-    LP on the continuous loop, which is what version 2 designed)."""
+    LP on the continuous loop, which is what version 2 designed).
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.controller/2`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.controller/3"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.controller/3"
     return d
@@ -70,7 +98,18 @@ def upgrade_controller_v2(data: dict[str, Any]) -> dict[str, Any]:
 
 def upgrade_controller_v3(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.controller/3`` -> ``fts.controller/4``: version 4 only adds the optional
-    repetitive controller (issue 26)."""
+    repetitive controller (issue 26).
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.controller/3`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.controller/4"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.controller/4"
     return d
@@ -87,7 +126,25 @@ def _loop(m: dict[str, Any]) -> dict[str, Any]:
 
 
 def upgrade_report_v1(data: dict[str, Any]) -> dict[str, Any]:
-    """``fts.report/1`` -> ``fts.report/2`` (typed metrics and settings)."""
+    """``fts.report/1`` -> ``fts.report/2`` (typed metrics and settings).
+
+    The free ``metrics`` dictionary is mapped onto the typed record: the loop keys become
+    ``metrics.loop`` (``all_crossings`` renamed ``crossings``, ``closed_loop_unstable_poles``
+    renamed ``unstable_closed_loop_poles``, ``closed_loop_stable`` defaulting to ``False``), a
+    ``dob_loop`` is mapped the same way, ``full_configuration`` defaults to ``"pid"``, and the
+    known optional metrics are kept. ``settings`` keeps its known keys, with ``strategy``
+    defaulting to ``"custom"`` and ``requirements_source`` to ``"none"``. Other keys are dropped.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.report/1`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        The same report as ``fts.report/2`` JSON, ``schema`` set to ``"fts.report/2"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.report/2"
     m = d.get("metrics") or {}
@@ -110,7 +167,23 @@ def upgrade_report_v1(data: dict[str, Any]) -> dict[str, Any]:
 def upgrade_report_v2(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.report/2`` -> ``fts.report/3``: the one plant's metrics become ``plants[0]``;
     version 2 checked the continuous loop (``loop`` stays continuous) and applied its
-    computation delay (a flag) only in the simulation, as one sample."""
+    computation delay (a flag) only in the simulation, as one sample.
+
+    The top-level ``metrics`` move to ``plants = [{"name": "plant", "passed": passed,
+    "metrics": metrics}]``; in ``settings`` the boolean ``computation_delay`` becomes
+    ``computation_delay_samples`` (1 or 0), ``delay_samples`` is dropped and ``loop`` is set to
+    ``"continuous"``.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.report/2`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        The same report as ``fts.report/3`` JSON, ``schema`` set to ``"fts.report/3"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.report/3"
     metrics = d.pop("metrics", None) or {}
@@ -125,7 +198,18 @@ def upgrade_report_v2(data: dict[str, Any]) -> dict[str, Any]:
 
 def upgrade_report_v3(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.report/3`` -> ``fts.report/4``: version 4 only adds the optional periodic
-    scenario's metrics (issue 26)."""
+    scenario's metrics (issue 26).
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.report/3`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.report/4"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.report/4"
     return d
@@ -134,7 +218,18 @@ def upgrade_report_v3(data: dict[str, Any]) -> dict[str, Any]:
 def upgrade_plant_v1(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.plant/1`` -> ``fts.plant/2``: every version-2 addition (``model.zpk`` and the
     identification record in ``fit``) is optional, so a version-1 file keeps its meaning: its
-    polynomials are its model."""
+    polynomials are its model.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.plant/1`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.plant/2"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.plant/2"
     return d
@@ -143,7 +238,18 @@ def upgrade_plant_v1(data: dict[str, Any]) -> dict[str, Any]:
 def upgrade_plant_v2(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.plant/2`` -> ``fts.plant/3``: version 3 adds optional records only (the
     identification's structure scan, weighting, estimator and flags, and ``channels`` of a
-    multi-channel plant), so a version-2 file keeps its meaning."""
+    multi-channel plant), so a version-2 file keeps its meaning.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.plant/2`` file. Not modified (a deep copy is upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.plant/3"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.plant/3"
     return d
