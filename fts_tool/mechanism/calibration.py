@@ -64,6 +64,33 @@ def calibrate(cfg: OptimizeConfig | None = None, *,
     ``start`` defaults to the template's values. Pinning one parameter makes the problem
     square (four numbers, four unknowns): with :data:`RELAXED_BOUNDS` it then fits exactly,
     and tighter solver tolerances are used.
+
+    The residuals are the log-ratios log(computed / target) of k_in, k_out, f1 and A_r, solved
+    by ``scipy.optimize.least_squares`` (trust-region reflective, variables scaled by the
+    template's values, relative finite-difference step 1e-4). Tolerances of 1e-12 are used
+    whenever anything is pinned, scipy's defaults otherwise.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig or None, optional
+        Mechanism, design point, actuator and fatigue data. ``None`` (default):
+        ``OptimizeConfig()``, the FTS template at Table I.
+    bounds : dict of str to (float, float), or None, optional
+        Lower and upper bound (m) of each fitted name; it must hold every name of :data:`NAMES`
+        that is not pinned. ``None`` (or empty): :data:`BOUNDS`.
+    start : dict of str to float, or None, optional
+        Initial values (m) of some fitted names; the others start from the template's
+        parameters. Starts are clipped into the bounds.
+    pinned : dict of str to float, or None, optional
+        Names held at the given value (m) and not fitted; they override ``cfg.design``.
+        ``None``: all five are fitted.
+
+    Returns
+    -------
+    Calibration
+        ``values`` of all five :data:`NAMES` (fitted and pinned, m), ``residuals`` as
+        fitted / target - 1 per target, ``at_bounds`` the fitted names within 1e-6 of the bound
+        range of a bound, and the :class:`Performance` at the fit.
     """
     from scipy.optimize import least_squares
 

@@ -85,5 +85,27 @@ class Expr:
 
 
 def compile_expr(text: str | float, where: str) -> Expr:
-    """Compile ``text`` (a number or an expression); errors name ``where``."""
+    """Compile ``text`` (a number or an expression); errors name ``where``.
+
+    Parameters
+    ----------
+    text : str or float
+        A number, or an expression of parameter names with numbers, ``+ - * / **`` (a literal
+        exponent of magnitude at most 16), unary minus and ``sqrt``, ``sin``, ``cos``, ``tan``,
+        ``abs``, ``pi``; at most 1000 characters.
+    where : str
+        Where the expression came from (e.g. ``"file.toml: nodes.4"``), put in error messages.
+
+    Returns
+    -------
+    Expr
+        The compiled expression; ``Expr.names`` holds the parameter names it uses, and calling
+        it with a mapping of parameter values evaluates it (numpy arrays broadcast).
+
+    Raises
+    ------
+    InputError
+        From :class:`Expr`: the text is too long, not valid Python syntax, uses a construct
+        outside the allowed set, or has a non-literal or too large exponent.
+    """
     return Expr(text, where)

@@ -255,7 +255,35 @@ class Assembled:
 
 
 def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
-    """Read a mechanism definition (TOML)."""
+    """Read a mechanism definition (TOML).
+
+    The file has ``[parameters]`` (name = number, SI), ``[nodes]`` (node id = [x, y], each a
+    number or an expression of the parameters, m), ``[[elements]]`` (``type`` = ``"hinge"``
+    with ``radius`` and ``thickness``, ``"beam"`` with ``thickness`` or ``"rigid"`` with
+    ``height``; ``nodes`` = [i, j]; optional ``name``), ``[ground] nodes``, ``[input]`` (``node``
+    and optional ``moment_arm``, default 0), ``[output] node``, ``[material]`` (``E``, ``nu``,
+    ``rho``), and optionally ``[masses]`` (node id = point mass, kg), ``name`` (default: the
+    file's stem) and ``timoshenko`` (default true). The out-of-plane width is the parameter
+    ``b``, which :meth:`Mechanism.assemble` requires.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file, e.g. ``fts_tool/mechanism/templates/fts_zhu2019.toml``.
+
+    Returns
+    -------
+    Mechanism
+        The parsed mechanism, with its parameter defaults; nothing is assembled yet.
+
+    Raises
+    ------
+    InputError
+        The file cannot be read as TOML (from :func:`~fts_tool.io.read_toml`); a required key is
+        missing; an element's type is unknown; an expression is invalid or a node coordinate
+        uses a parameter that is not defined; an element or a ground, input, output or mass
+        references an undefined node (from :class:`Mechanism`).
+    """
     where = str(path)
     d = read_toml(path)
     try:

@@ -54,7 +54,23 @@ class Fatigue:
 def eq3_stroke(k_in: NDArray | float, amplification: NDArray | float,
                actuator: Actuator = Actuator()) -> NDArray:
     """The stroke term of Eq. 3, s = k_p d_o A_r / (k_p + k_in): the PEA a spring k_p with free
-    stroke d_o working against the input stiffness (a one-DOF reading of the mechanism)."""
+    stroke d_o working against the input stiffness (a one-DOF reading of the mechanism).
+
+    Parameters
+    ----------
+    k_in : array_like
+        Input stiffness (N/m), scalar or shape (B,).
+    amplification : array_like
+        Displacement amplification ratio A_r (output over input), broadcastable with `k_in`.
+    actuator : Actuator, optional
+        Supplies k_p (``stiffness_n_per_m``) and d_o (``free_stroke_m``); default the
+        P-887.51 values of :class:`Actuator`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The output stroke s (m), shape ``broadcast(k_in, amplification).shape``.
+    """
     kp, d0 = actuator.stiffness_n_per_m, actuator.free_stroke_m
     return np.asarray(kp * d0 * np.asarray(amplification, float) / (kp + np.asarray(k_in,
                                                                                    float)))
@@ -68,6 +84,22 @@ def pea_spring_stroke(mech: Mechanism, values: dict[str, Any],
 
     Eq. 3 equals this solve when its k_in and A_r are taken along d (Sherman-Morrison); with the
     paper's k_in = 1/u_x,18 and A_r = u_x,4/u_x,18 it differs by the moment arm's share.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    values : dict of str to Any
+        Parameter values overriding the mechanism's defaults (SI), scalars (given arrays,
+        only the batch's first design is solved).
+    actuator : Actuator, optional
+        Supplies k_p (``stiffness_n_per_m``) and d_o (``free_stroke_m``); default
+        :class:`Actuator`.
+
+    Returns
+    -------
+    float
+        The x displacement of the output node (m).
     """
     asm = mech.assemble(values)
     free, kff, _ = asm.reduced()
@@ -83,7 +115,23 @@ def pea_spring_stroke(mech: Mechanism, values: dict[str, Any],
 
 
 def goodman_safety_factor(sigma_max: NDArray | float, f: Fatigue = Fatigue()) -> NDArray:
-    """Eq. 4 for a 0 -> sigma_max cycle (alternating = mean = sigma_max/2)."""
+    """Eq. 4 for a 0 -> sigma_max cycle (alternating = mean = sigma_max/2).
+
+    S_f = (K_f sigma_max / (2 sigma_e) + K_f sigma_max / (2 sigma_u))^-1.
+
+    Parameters
+    ----------
+    sigma_max : array_like
+        Peak stress of the cycle (Pa), any shape.
+    f : Fatigue, optional
+        Fatigue notch factor K_f, endurance limit sigma_e and ultimate strength sigma_u; default
+        the spring-steel values of :class:`Fatigue`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The safety factor (dimensionless), shape of `sigma_max`; ``inf`` where it is 0.
+    """
     s = np.asarray(sigma_max, float)
     with np.errstate(divide="ignore"):
         return 1.0 / (f.k_f * s / (2 * f.endurance_pa) + f.k_f * s / (2 * f.ultimate_pa))
@@ -125,7 +173,45 @@ class Performance:
 def evaluate(mech: Mechanism, values: dict[str, Any], actuator: Actuator = Actuator(),
              fatigue: Fatigue = Fatigue(), *, n_modes: int = 2,
              with_shapes: bool = False) -> Performance:
-    """Performance of one design or a batch (arrays of shape (B,) in ``values``)."""
+    """Performance of one design or a batch (arrays of shape (B,) in ``values``).
+
+    Two static load cases are solved: the unit PEA load [F_x = 1, M = l18] at the input node
+    (giving k_in, A_r, the parasitic ratio and, scaled to the input displacement d_o, the
+    stresses and the fatigue safety factor), and a unit x force at the output node with the
+    input free (k_out). The stroke is Eq. 3 (:func:`eq3_stroke`); the modes come from the
+    generalised eigenproblem of the assembled K and M.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    values : dict of str to Any
+        Parameter values overriding the mechanism's defaults (SI: m, kg); each a scalar or an
+        array of shape (B,) for a batch.
+    actuator : Actuator, optional
+        PEA stiffness and free stroke; default :class:`Actuator`.
+    fatigue : Fatigue, optional
+        Data of Eq. 4; default :class:`Fatigue`.
+    n_modes : int, optional
+        Number of natural frequencies computed (default 2); ``f2_hz`` is ``None`` when it is 1.
+    with_shapes : bool, optional
+        Also return the mode shapes, the static shape at full stroke and the node coordinates.
+        Default ``False``.
+
+    Returns
+    -------
+    Performance
+        Every figure as an array of shape (B,) (B = 1 for scalar values): stiffnesses (N/m),
+        amplification, f1 and f2 (Hz), stroke (m), parasitic ratio, peak stress (Pa) and the
+        element where it occurs, fatigue safety factor.
+
+    Raises
+    ------
+    InputError
+        From the assembly and solve: an unknown parameter name, a non-positive element size, a
+        hinge whose nodes are not 2R apart, a zero-length element, or a singular stiffness (a
+        mechanism mode).
+    """
     asm = mech.assemble(values)
     p = asm.params
     n_in, n_out = mech.input_node, mech.output_node

@@ -40,7 +40,13 @@ INSTALL_HINT = ("pip install '.[fe]' from the fts checkout (scikit-fem and gmsh 
 
 
 def fe_available() -> bool:
-    """Whether the optional extra ``fe`` (gmsh, scikit-fem) is installed."""
+    """Whether the optional extra ``fe`` (gmsh, scikit-fem) is installed.
+
+    Returns
+    -------
+    bool
+        ``True`` when both ``gmsh`` and ``skfem`` import.
+    """
     try:
         import gmsh  # noqa: F401
         import skfem  # noqa: F401
@@ -50,7 +56,14 @@ def fe_available() -> bool:
 
 
 def require_fe() -> None:
-    """An InputError with the install hint when the extra ``fe`` is missing."""
+    """An InputError with the install hint when the extra ``fe`` is missing.
+
+    Raises
+    ------
+    InputError
+        ``gmsh`` or ``skfem`` cannot be imported (:func:`fe_available` is false); the hint is
+        :data:`INSTALL_HINT`.
+    """
     if not fe_available():
         raise InputError("the 2D finite-element check needs the optional extra 'fe'",
                          where="${check_fe}", hint=INSTALL_HINT)
@@ -138,7 +151,48 @@ def _disc_load(basis: Any, centre: NDArray, rad: float, moment_arm: float, node:
 def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
                  hinge_size: float | None = None, global_size: float | None = None,
                  node_radius: float | None = None, keep_mesh: bool = False) -> FeResult:
-    """2D FE of a mechanism design (see the module docstring)."""
+    """2D FE of a mechanism design (see the module docstring).
+
+    The design is meshed (:func:`~fts_tool.mechanism.fe.mesh.mesh_mechanism`), the end faces at
+    the grounded nodes are clamped, and two static cases are solved: the unit PEA load (with
+    its moment arm) on the input disc, giving k_in, A_r and, scaled so that the input moves by
+    15 um, the von Mises stresses; and a unit x force on the output disc, giving k_out. The
+    two lowest modes come from the consistent-mass eigenproblem.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`); it needs a parameter
+        ``b`` (out-of-plane width, m) and at least one hinge.
+    values : dict of str to float
+        Parameter values overriding the mechanism's defaults (scalars, SI).
+    plane : str, optional
+        ``"stress"`` (default) or ``"strain"``.
+    hinge_size : float or None, optional
+        Element size in the hinges (m); ``None``: the smallest hinge thickness / 5.
+    global_size : float or None, optional
+        Element size elsewhere (m); ``None``: 4 times the smallest hinge thickness.
+    node_radius : float or None, optional
+        Radius (m) of the load and measurement discs around the input and output nodes;
+        ``None``: 1.5e-3 m.
+    keep_mesh : bool, optional
+        Keep the mesh (points, triangles) and the first mode shape (x and y at the vertices,
+        shape (2, n)) in the result. Default ``False``.
+
+    Returns
+    -------
+    FeResult
+        k_in and k_out (N/m, scaled by b), A_r, f1 and f2 (Hz), the peak von Mises stress (Pa)
+        and where it is, the throat stress of every hinge (Pa), the vertex and triangle counts,
+        the plane model and the wall time (s).
+
+    Raises
+    ------
+    InputError
+        The extra ``fe`` is missing; an unknown parameter name; `plane` is neither
+        ``"stress"`` nor ``"strain"``; no mesh node lies on a grounded face; no material lies
+        within `node_radius` of the input or output node.
+    """
     require_fe()
     t0 = time.perf_counter()
     p = mech.resolve(values)
@@ -233,7 +287,40 @@ def _throat_stress(vm: NDArray, qp: NDArray, mech: Any, seg: dict[Any, Any],
 def hinge_stiffness_fe(R: float, t: float, E: float, nu: float, *, plane: str = "stress",
                        block: float = 1e-3, size: float | None = None) -> float:
     """Rotational stiffness (N m/rad per metre of width) of a right-circular notch hinge
-    between two end blocks; the rotation is the rigid fit of the sections at x = +/- R."""
+    between two end blocks; the rotation is the rigid fit of the sections at x = +/- R.
+
+    The body is a 2R + t wide strip, 2 (R + block) long, with the two notches cut out; its left
+    end is clamped and a unit pure moment (a linear x-force distribution) loads its right end.
+    Each section's rotation is the slope of a straight-line fit of u_x over 90 % of its width.
+
+    Parameters
+    ----------
+    R : float
+        Notch radius (m).
+    t : float
+        Minimum thickness at the notch centre (m).
+    E : float
+        Young's modulus (Pa).
+    nu : float
+        Poisson's ratio.
+    plane : str, optional
+        ``"stress"`` (default) or ``"strain"``.
+    block : float, optional
+        Length (m) of the solid block on each side of the notch (default 1 mm).
+    size : float or None, optional
+        Element size (m) within |x| <= 1.2 R, 4 times it elsewhere; ``None``: t / 8.
+
+    Returns
+    -------
+    float
+        M / (theta(+R) - theta(-R)) for a unit moment, per metre of out-of-plane width
+        (multiply by b for the hinge's stiffness).
+
+    Raises
+    ------
+    InputError
+        The extra ``fe`` is missing, or `plane` is neither ``"stress"`` nor ``"strain"``.
+    """
     require_fe()
     from skfem import condense, solve
 
@@ -276,7 +363,38 @@ def hinge_stiffness_fe(R: float, t: float, E: float, nu: float, *, plane: str = 
 
 def cantilever_fe(L: float, t: float, E: float, nu: float, *, plane: str = "strain",
                   size: float | None = None) -> float:
-    """Tip stiffness (N/m per metre of width) of a clamped leaf under a uniform tip shear."""
+    """Tip stiffness (N/m per metre of width) of a clamped leaf under a uniform tip shear.
+
+    The leaf is an L x t rectangle clamped on its x = 0 face; the unit y force is split
+    equally over the y DOFs of the tip face's P2 nodes (vertices and mid-side nodes alike),
+    and the deflection is their mean.
+
+    Parameters
+    ----------
+    L : float
+        Leaf length (m).
+    t : float
+        Leaf thickness (m).
+    E : float
+        Young's modulus (Pa).
+    nu : float
+        Poisson's ratio.
+    plane : str, optional
+        ``"strain"`` (default) or ``"stress"``.
+    size : float or None, optional
+        Maximum element size (m); ``None``: t / 6.
+
+    Returns
+    -------
+    float
+        1 / (mean tip deflection) for a unit tip force, per metre of out-of-plane width
+        (multiply by b for the leaf's stiffness).
+
+    Raises
+    ------
+    InputError
+        The extra ``fe`` is missing, or `plane` is neither ``"stress"`` nor ``"strain"``.
+    """
     require_fe()
     from skfem import condense, solve
 
@@ -301,7 +419,40 @@ def check_fe(cfg: Any, design: dict[str, float], *, plane: str = "stress",
     """Matrix model vs 2D FE at the design, Table II layout, with a mesh-convergence pair
     (hinge element size t/5 and t/10) and the FE-calibrated hinge option.
 
-    ``progress("FE check: mesh k of n", done, n)`` after each mesh is solved."""
+    One FE run per entry of `levels`, with hinge element size t_c / 5 * level and global size
+    4 t_c * level (t_c = ``design["t_c"]``); the last run is the one compared, and the
+    convergence figure is last / first - 1. The matrix model is evaluated at the design as it
+    is and, with `with_correction`, with ``hinge_correction = 1``.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig
+        Supplies the mechanism (``cfg.mechanism()``), actuator and fatigue data.
+    design : dict of str to float
+        The design's parameter values (SI); it must hold ``t_c``, the hinge thickness (m).
+    plane : str, optional
+        ``"stress"`` (default) or ``"strain"``.
+    levels : tuple of float, optional
+        Mesh-size factors, coarse to fine; default (1.0, 0.5): hinge elements t_c/5, t_c/10.
+    with_correction : bool, optional
+        Also compare the FE-calibrated hinge compliances (default ``True``).
+    progress : Progress or None, optional
+        Called as ``progress("FE check: mesh k of n", k - 1, n)`` before mesh k is solved and
+        ``progress("FE check: n meshes solved", n, n)`` at the end; ``None``: silent.
+
+    Returns
+    -------
+    tuple of (FeCheck, FeResult)
+        The summary record (per quantity: matrix value, FE value, relative error matrix / FE - 1,
+        and the corrected ones; the convergence; each mesh's size, counts and time; the peak
+        von Mises stress) and the last run's :class:`FeResult`, with its mesh and first mode
+        shape kept.
+
+    Raises
+    ------
+    InputError
+        From :func:`mechanism_fe` or the matrix model (see there).
+    """
     from ..performance import evaluate
 
     mech = cfg.mechanism()

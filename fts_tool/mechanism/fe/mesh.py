@@ -22,7 +22,16 @@ __all__ = ["gmsh_session", "mesh_to_arrays", "element_width", "physical_layout",
 
 
 def gmsh_session() -> Any:
-    """A fresh gmsh session with one empty model."""
+    """A fresh gmsh session with one empty model.
+
+    A session still open is finalized first, so that no option (mesh sizes) of an earlier
+    model carries over; terminal output is off and the model is named ``"fts"``.
+
+    Returns
+    -------
+    module
+        The initialized ``gmsh`` module.
+    """
     import gmsh
 
     # a fresh session per mesh: gmsh options (mesh sizes) persist across models otherwise
@@ -35,7 +44,22 @@ def gmsh_session() -> Any:
 
 
 def mesh_to_arrays(gmsh: Any) -> tuple[NDArray, NDArray]:
-    """Mesh the current model; points (2, n) and triangles (3, m) of the used nodes."""
+    """Mesh the current model; points (2, n) and triangles (3, m) of the used nodes.
+
+    Generates the 2D mesh, reads its first-order triangles, finalizes the gmsh session and
+    drops the nodes that no triangle uses (renumbering the rest).
+
+    Parameters
+    ----------
+    gmsh : module
+        The ``gmsh`` module with the current model's geometry (from :func:`gmsh_session`).
+
+    Returns
+    -------
+    tuple of (numpy.ndarray, numpy.ndarray)
+        Vertex coordinates (m), float shape (2, n), and the triangles' vertex indices into
+        them, int64 shape (3, m).
+    """
     gmsh.model.mesh.generate(2)
     tags, coords, _ = gmsh.model.mesh.getNodes()
     p = coords.reshape(-1, 3)[:, :2].T
@@ -53,7 +77,20 @@ def mesh_to_arrays(gmsh: Any) -> tuple[NDArray, NDArray]:
 
 
 def element_width(e: Any, p: dict[str, Any]) -> float:
-    """Width of an element's body: 2R + t (hinge), thickness (beam), height (link)."""
+    """Width of an element's body: 2R + t (hinge), thickness (beam), height (link).
+
+    Parameters
+    ----------
+    e : Element
+        A mechanism element (:class:`~fts_tool.mechanism.model.Element`).
+    p : dict of str to Any
+        The resolved parameter values of one design (scalars, SI).
+
+    Returns
+    -------
+    float
+        The body's width across its axis (m).
+    """
     if e.kind == "hinge":
         return 2 * float(e.sizes["radius"](p)) + float(e.sizes["thickness"](p))
     return float(e.sizes["thickness" if e.kind == "beam" else "height"](p))
@@ -67,6 +104,19 @@ def physical_layout(mech: Any, p: dict[str, Any]) -> tuple[dict[int, NDArray], d
     the whole branch beyond moves outward by the half-thickness, so every flexure keeps its
     matrix-model length. The mechanism is a tree rooted at the output body (ground nodes are
     separate nodes), so the offsets propagate from the root outward.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`).
+    p : dict of str to Any
+        The resolved parameter values of one design (scalars, SI).
+
+    Returns
+    -------
+    tuple of (dict, dict)
+        The shifted position (m, shape (2,)) of every node id, and for every element (keyed by
+        ``id(element)``) its end points ``(at i, at j)`` as two arrays of shape (2,).
     """
     xy = {n: np.array([float(x(p)), float(y(p))]) for n, (x, y) in mech.nodes.items()}
     adj: dict[int, list[Any]] = {n: [] for n in xy}
@@ -218,7 +268,33 @@ def mesh_mechanism(mech: Any, p: dict[str, Any], *, hinge_size: float | None = N
                    global_size: float | None = None, node_radius: float | None = None
                    ) -> MechanismMesh:
     """Mesh the design ``p`` of ``mech`` (sizes default to t_min/5 in hinges, 4 t_min
-    elsewhere; load discs of 1.5 mm)."""
+    elsewhere; load discs of 1.5 mm).
+
+    t_min is the smallest hinge thickness of the design. The body is the fusion of every
+    element's region (see the module docstring); leaves thinner than three global elements
+    get at least three elements across, and the discs around the input and output nodes are
+    meshed finer (radius/6 or the global size, whichever is smaller).
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`); it must have a hinge.
+    p : dict of str to Any
+        The resolved parameter values of one design (scalars, SI).
+    hinge_size : float or None, optional
+        Element size in the hinges (m); ``None``: t_min / 5.
+    global_size : float or None, optional
+        Element size elsewhere (m); ``None``: 4 t_min.
+    node_radius : float or None, optional
+        Radius (m) of the discs around the input and output nodes over which loads are spread
+        and displacements averaged; ``None``: 1.5e-3 m.
+
+    Returns
+    -------
+    MechanismMesh
+        The vertices (2, n) and triangles (3, m), the node positions and element segments of
+        :func:`physical_layout`, and the load-disc radius.
+    """
     xy, seg = physical_layout(mech, p)
     t_min = min(float(e.sizes["thickness"](p)) for e in mech.elements if e.kind == "hinge")
     hs = hinge_size or t_min / 5
