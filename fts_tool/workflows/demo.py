@@ -295,7 +295,25 @@ def _rows(s: DemoSummary) -> list[tuple[str, str]]:
 
 
 def markdown(s: DemoSummary, report: Any) -> str:
-    """``report.md`` of the demo."""
+    """``report.md`` of the demo.
+
+    Parameters
+    ----------
+    s : DemoSummary
+        The chain's figures; every optional figure (margins, crossovers, bandwidths) must be
+        set, since each is formatted as a number.
+    report : Report
+        The verification report artefact of the ``check`` step; its ``checks`` become the
+        second table (name, value, limit with unit, pass/FAIL).
+
+    Returns
+    -------
+    str
+        Markdown: the PASSED/FAILED verdict with the total time, the table of figures in
+        display units (µm, Hz, N/µm, V/µm), the checks table, the list of artefacts, the plot
+        images (``convergence.png``, ``mode.png``, ``bode.png``, ``nyquist.png``,
+        ``verify/tracking_pid_ff_dob_sine.png``, as relative links) and any warnings.
+    """
     rows = _rows(s)
     lines = ["# fts demo: the FTS paper's system, end to end", "",
              f"Verification: **{'PASSED' if s.passed else 'FAILED'}** "

@@ -39,6 +39,12 @@ def eq20_gains() -> tuple[float, float, float, float]:
 
     k s^2 - k b s + k c over s (s + W) equals rho1 + rho2/s + rho3 W s/(s + W) with
     rho2 = k c/W, rho1 = -(k b + rho2)/W and rho3 = (k - rho1)/W.
+
+    Returns
+    -------
+    tuple of (float, float, float, float)
+        rho1 (V/m), rho2 (V/(m s)), rho3 (V s/m), i.e. the printed V/um values times 1e6, and
+        the derivative filter pole Omega = 5e4 rad/s; about (-2.498e5, 2.968e9, 10.6, 5e4).
     """
     k, b, c, w = EQ20["k"], EQ20["b"], EQ20["c"], EQ20["omega"]
     ki = k * c / w
@@ -49,7 +55,37 @@ def eq20_gains() -> tuple[float, float, float, float]:
 
 def eq20_controller(plant: Any, base: Any) -> Any:
     """The paper's Eq. 20 with fts's DOB (Eq. 12) and feedforward (Eq. 14) at ``base``'s
-    cut-offs and sample rate (``base``: a PID controller artefact from ``tune_pid``)."""
+    cut-offs and sample rate (``base``: a PID controller artefact from ``tune_pid``).
+
+    The DOB is designed on the delay-free plant for a multiplicative uncertainty of 0.2, with
+    its loop checked against the plant's delay on a 4000-point grid of 1 Hz to 100 kHz; the
+    feedback, DOB and feedforward blocks are discretised with ``base``'s sample rate and
+    method, prewarped at the Eq. 20 loop's phase-margin frequency.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant artefact the DOB and feedforward invert (the Eq. 19 plant, V -> m).
+    base : Controller
+        A PID controller artefact whose ``specs`` give ``dob_cutoff_hz``, ``ff_cutoff_hz``,
+        ``sample_rate_hz`` and ``discretization``, and whose ``plant_units`` are copied.
+
+    Returns
+    -------
+    Controller
+        A ``strategy="pid"`` controller artefact with the Eq. 20 feedback and gains
+        (:func:`eq20_gains`), the DOB, the feedforward, their discrete blocks, and ``base``'s
+        specs copied unchanged; it has no ``predicted`` record.
+
+    Raises
+    ------
+    InputError
+        From ``plant_model`` or ``design_dob``: the plant has no parametric model, or P_m is
+        not strictly proper or not minimum phase.
+    InfeasibleError
+        From ``design_dob``: Eq. 16 is not Hurwitz for the uncertainty, or the DOB loop is
+        unstable with the plant's delay.
+    """
     from ...artefacts import Controller, PidGains, TransferFunctionData
     from ...lti import frequency_grid, loop_margins
     from ...systems import plant_model
@@ -80,7 +116,27 @@ def eq20_controller(plant: Any, base: Any) -> Any:
 def sine_errors(c: Any, model: Any, qc: Any, frequency_hz: float, amplitude: float
                 ) -> tuple[float, float]:
     """Steady-state error amplitudes of the linear loop for a sine: |1/(1 + C P)| A (PID) and
-    |(1 - Q_c)/(1 + C P)| A (PID + feedforward F_c = Q_c/P)."""
+    |(1 - Q_c)/(1 + C P)| A (PID + feedforward F_c = Q_c/P).
+
+    Parameters
+    ----------
+    c : Tf
+        The feedback controller C(s) (V/m).
+    model : Tf
+        The plant P(s) (m/V), delay included.
+    qc : Tf
+        The feedforward's low-pass Q_c(s) (dimensionless).
+    frequency_hz : float
+        The sine's frequency (Hz).
+    amplitude : float
+        The reference sine's amplitude A (m).
+
+    Returns
+    -------
+    tuple of (float, float)
+        The error amplitudes (m) with PID alone and with PID + feedforward, both at
+        `frequency_hz`, in the units of `amplitude`.
+    """
     w = np.array([2 * math.pi * frequency_hz])
     loop = complex((c.response(w) * model.response(w))[0])
     q = complex(qc.response(w)[0])
@@ -89,7 +145,31 @@ def sine_errors(c: Any, model: Any, qc: Any, frequency_hz: float, amplitude: flo
 
 def hurwitz_interval(d: Any, n: Any) -> tuple[float, float]:
     """The interval of R around 0 for which d(s) + R n(s) is Hurwitz (bisection on
-    ``is_hurwitz``, each end to 1e-12)."""
+    ``is_hurwitz``, each end to 1e-12).
+
+    Each end is bracketed by doubling from +/-1 (at most 60 times) and then bisected to an
+    absolute width of 1e-12. A side that stays Hurwitz through all the doublings returns
+    +/-2^60 (about 1.15e18), not infinity.
+
+    Parameters
+    ----------
+    d : array_like of float
+        The polynomial d(s), coefficients in descending powers; it must be Hurwitz.
+    n : array_like of float
+        The polynomial n(s), descending powers (of any length).
+
+    Returns
+    -------
+    tuple of (float, float)
+        (lower, upper): the last values found Hurwitz on the negative and positive side; the
+        polynomial is Hurwitz for R strictly between the true edges, which are within 1e-12
+        outside these values.
+
+    Raises
+    ------
+    ValueError
+        d(s) itself is not Hurwitz.
+    """
     from ...lti import is_hurwitz, poly_add
 
     def ok(r: float) -> bool:
@@ -156,7 +236,22 @@ def _in_band(e: dict[str, float]) -> bool:
 
 def band_range(sweep: dict[float, dict[str, float]]) -> tuple[float, float] | None:
     """Smallest and largest strength of the grid at which all three errors are ordered and
-    within the band around Fig. 7 (None when none is)."""
+    within the band around Fig. 7 (None when none is).
+
+    "Ordered" is PID > PID+FF > PID+FF+DOB; "within the band" is each error within a factor
+    :data:`BAND` (1.6) of Fig. 7's. Strengths between the two returned need not all qualify.
+
+    Parameters
+    ----------
+    sweep : dict of float to dict of str to float
+        Bouc-Wen strength -> configuration (``"pid"``, ``"pid+ff"``, ``"pid+ff+dob"``) -> the
+        simulated maximum tracking error (m), for one controller.
+
+    Returns
+    -------
+    tuple of (float, float) or None
+        (smallest, largest) qualifying strength, or ``None`` when no strength qualifies.
+    """
     ok = [h for h, e in sweep.items() if _in_band(e)]
     return (min(ok), max(ok)) if ok else None
 
@@ -311,7 +406,20 @@ range of strengths.
 
 
 def control_sections() -> list[Section]:
-    """The control section and the Fig. 7 sweep."""
+    """The control section and the Fig. 7 sweep.
+
+    Tunes fts's LP PID on the Eq. 19 plant (the paper's continuous loop, DOB at 800 Hz,
+    feedforward at 2 kHz), builds the Eq. 20 controller with the same blocks, and simulates
+    both (``fts_tool.verify.run.check``) at every strength of :data:`HYSTERESIS_GRID`: this
+    takes most of the table's time.
+
+    Returns
+    -------
+    list of Section
+        One section, "FTS paper — control (Sec. III-B, IV-B)": the LP and Eq. 20 rows, the
+        tracking rows, the bandwidth and Proposition 1 rows and the Eq. 12 and 18 closed-form
+        rows, with the hysteresis sweep table as its ``after`` text.
+    """
     d = _designs()
     rows = _lp_rows(d) + _tracking_rows(d) + _loop_rows(d) + _closed_form_rows(d)
     return [Section("FTS paper — control (Sec. III-B, IV-B)", rows, after=_sweep_text(d))]

@@ -19,7 +19,14 @@ EQ36_ZERO_RAD_S = 2914.0
 
 
 def example_plant() -> Any:
-    """Sec. 5: M_p = 0.25 kg, k_f = 300 N/um, K_a = 100 N/um, c_f = 10 N s/m."""
+    """Sec. 5: M_p = 0.25 kg, k_f = 300 N/um, K_a = 100 N/um, c_f = 10 N s/m.
+
+    Returns
+    -------
+    Plant
+        A plant artefact holding only the single-DOF ``physical`` parameters (SI: 0.25 kg,
+        3e8 N/m, 1e8 N/m, 10 N s/m), with input and output units both m.
+    """
     from ...artefacts import PhysicalParams, Plant
 
     phys = PhysicalParams(mass_kg=0.25, flexure_stiffness_n_per_m=300e6,
@@ -28,7 +35,16 @@ def example_plant() -> Any:
 
 
 def lens_plant() -> Any:
-    """Sec. 6: Eq. 34 as the force model, a second-order position model with its poles."""
+    """Sec. 6: Eq. 34 as the force model, a second-order position model with its poles.
+
+    Returns
+    -------
+    Plant
+        A plant artefact whose ``force_model`` is Eq. 34,
+        (2.141 s^2 + 736.4 s + 6.072e6) / (s^2 + 214 s + 5.606e6), and whose position ``model``
+        is 1 / (s^2 / 5.606e6 + 214 s / 5.606e6 + 1): Eq. 34's poles with unit DC gain;
+        default units.
+    """
     from ...artefacts import Plant, PlantModel
 
     return Plant(model=PlantModel(num=[1.0], den=[1 / 5.606e6, 214 / 5.606e6, 1.0]),
@@ -39,7 +55,15 @@ def eq34_closed_form() -> dict[str, float]:
     """Eqs. 11-12 applied to Eq. 34 as stated (damping neglected, as Eqs. 11-12 assume): the
     pole w^2 = 5.606e6 and zero z^2 = 6.072e6/2.141 as a single-DOF system (M = 1, k = w^2,
     k_f = z^2), through fts's closed forms; ``integrator_gain`` = K_d1 / g_inf, the gain of
-    C = K/s."""
+    C = K/s.
+
+    Returns
+    -------
+    dict of str to float
+        ``pole_rad_s`` (w, rad/s), ``zero_rad_s`` (z, rad/s), ``damping_max`` ((w - z) / 2z,
+        Eq. 11), ``gain`` (K_d1 = w sqrt(w / z), rad/s, Eq. 12) and ``integrator_gain``
+        (K_d1 / 2.141, Eq. 34's high-frequency gain g_inf).
+    """
     from ...lti import SingleDof
     from ...tuning.iff_closed_form import ciff_closed_form
 
@@ -160,7 +184,17 @@ def _lens_rows() -> list[Row]:
 
 
 def iff_section() -> Section:
-    """The IFF paper's rows."""
+    """The IFF paper's rows.
+
+    Tunes fts's IFF designs (continuous loop) on the Sec. 5 example plant (Eq. 28, Eqs. 11-12,
+    Table 1 at zeta_d = 0.5, 0.707 and 0.9, the tracking loop of the 0.707 design) and on the
+    Sec. 6 lens plant (Eq. 34's classical IFF, Table 2's OIFF at each beta, the Eq. 36 zero).
+
+    Returns
+    -------
+    Section
+        "IFF paper (Teo et al. 2014)" with every row, in that order.
+    """
     rows, c707 = _example_rows()
     rows += _tracking_rows(c707) + _lens_rows()
     return Section("IFF paper (Teo et al. 2014)", rows)

@@ -336,7 +336,24 @@ def _eq3_differences(cfg: Any) -> str:
 
 
 def mechanism_sections() -> list[Section]:
-    """The mechanism section (its calibration first) and the predicted-plant section."""
+    """The mechanism section (its calibration first) and the predicted-plant section.
+
+    Evaluates the FTS template at Table I (``OptimizeConfig()``), re-runs the calibration fits
+    and the 2D FE witness in plane stress and plane strain (this needs the extra ``fe``).
+
+    Returns
+    -------
+    list of Section
+        Two sections: "FTS paper (Zhu et al. 2019) — mechanism (Sec. II, Tables I–II)", with
+        the calibration text before its rows (Table II, the unfitted comparisons, the second
+        mode, the stroke, the stress, the optimum) and the Eq. 3 differences after them; and
+        "FTS paper — plant predicted from the mechanism (Eq. 8)" (f0, gain, tau and zeta).
+
+    Raises
+    ------
+    InputError
+        From the FE witness: the optional extra ``fe`` (gmsh, scikit-fem) is missing.
+    """
     from ...mechanism.optimize import OptimizeConfig
     from ...mechanism.performance import evaluate
 

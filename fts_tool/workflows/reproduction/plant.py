@@ -15,7 +15,14 @@ EQ19 = {"gain": 1.1013e-6, "f0_hz": 3215.0, "zeta": 0.008, "tau_s": 1.5e-4}
 
 
 def eq19_plant() -> Any:
-    """The paper's identified plant (Eq. 19) as an fts3 plant artefact (V -> m)."""
+    """The paper's identified plant (Eq. 19) as an fts3 plant artefact (V -> m).
+
+    Returns
+    -------
+    Plant
+        A plant artefact with the ``fts3`` model of :data:`EQ19`: epsilon = 1.1013e-6 m/V,
+        f0 = 3215 Hz, xi = 0.008, tau = 1.5e-4 s, no delay.
+    """
     from ...artefacts import Fts3Params, Plant, PlantModel
 
     return Plant(model=PlantModel(structure="fts3", params=Fts3Params(**EQ19)))
@@ -23,7 +30,26 @@ def eq19_plant() -> Any:
 
 def eq19_coefficients(plant: Any) -> tuple[float, float, float]:
     """Eq. 19's printed coefficients (2 xi w0, w0^2, eps w0^2 in um/V) of fts's Eq. 8 transfer
-    function: from its complex pole pair and its DC gain."""
+    function: from its complex pole pair and its DC gain.
+
+    Parameters
+    ----------
+    plant : Plant
+        A single-channel plant artefact with a parametric model that has a complex pole pair;
+        the pair with the largest imaginary part is used.
+
+    Returns
+    -------
+    tuple of (float, float, float)
+        2 xi w0 = -2 Re(p) (rad/s), w0^2 = abs(p)^2 ((rad/s)^2), and the DC gain times w0^2,
+        scaled by 1e6 (um/V times (rad/s)^2).
+
+    Raises
+    ------
+    InputError
+        From :func:`~fts_tool.systems.plant_model`: the plant has several channels or no
+        parametric model.
+    """
     from ...systems import plant_model
 
     model = plant_model(plant)
@@ -49,7 +75,18 @@ def _recovered(plant: Any, hysteresis: float) -> Any:
 
 
 def identification_section() -> Section:
-    """Eq. 19's coefficients from its parameters, and the identification round trips."""
+    """Eq. 19's coefficients from its parameters, and the identification round trips.
+
+    The round trips simulate a 1 V chirp of 10 Hz to 5 kHz (2 s, then 0.1 s of silence) at
+    50 kHz through the Eq. 19 plant, with 0.5 % relative noise (seed 0), without and with 10 %
+    Bouc-Wen hysteresis, and identify an ``fts3`` model between 10 Hz and 5 kHz.
+
+    Returns
+    -------
+    Section
+        "FTS paper — identification (Sec. IV-A, Eq. 19)" with three rows: the coefficients
+        (reproduced) and the two recoveries (round trips).
+    """
     plant = eq19_plant()
     a1, a0, k = eq19_coefficients(plant)
     q = _recovered(plant, 0.0)

@@ -63,7 +63,21 @@ class Section:
 
 
 def g(x: float, digits: int = 4) -> str:
-    """``x`` to ``digits`` significant digits (a real minus sign, exponents as e8, e−5)."""
+    """``x`` to ``digits`` significant digits (a real minus sign, exponents as e8, e−5).
+
+    Parameters
+    ----------
+    x : float
+        The number.
+    digits : int, optional
+        Significant digits (default 4), as in the ``g`` format (trailing zeros dropped).
+
+    Returns
+    -------
+    str
+        E.g. ``g(2949.3) == "2949"``, ``g(-1.5e-5) == "−1.5e−5"``: every ``-`` is U+2212 and the
+        exponent has no padding or plus sign.
+    """
     text = f"{x:.{digits}g}"
     if "e" in text:
         mant, exp = text.split("e")
@@ -72,13 +86,41 @@ def g(x: float, digits: int = 4) -> str:
 
 
 def sci(x: float, digits: int = 4) -> str:
-    """``x`` in scientific notation with ``digits`` significant digits (1.488e−4)."""
+    """``x`` in scientific notation with ``digits`` significant digits (1.488e−4).
+
+    Parameters
+    ----------
+    x : float
+        The number.
+    digits : int, optional
+        Significant digits of the mantissa (default 4), trailing zeros kept.
+
+    Returns
+    -------
+    str
+        E.g. ``sci(4.08e8) == "4.080e8"``; every ``-`` is U+2212, the exponent unpadded.
+    """
     mant, exp = f"{x:.{digits - 1}e}".split("e")
     return f"{mant}e{int(exp)}".replace("-", "−")
 
 
 def pct(a: float, b: float, digits: int = 1) -> str:
-    """a relative to b as a signed percentage."""
+    """a relative to b as a signed percentage.
+
+    Parameters
+    ----------
+    a : float
+        The value compared.
+    b : float
+        The reference (non-zero).
+    digits : int, optional
+        Decimals of the percentage (default 1).
+
+    Returns
+    -------
+    str
+        100 (a / b - 1) with its sign and a "%" sign, e.g. ``"+1.2 %"`` or ``"−0.4 %"`` (U+2212).
+    """
     return f"{100 * (a / b - 1):+.{digits}f} %".replace("-", "−")
 
 
@@ -114,7 +156,30 @@ def _kind(k: str) -> str:
 
 
 def render(header: str, sections: list[Section], footer: str) -> str:
-    """The markdown document: ``header``, how to read it, every section, ``footer``."""
+    """The markdown document: ``header``, how to read it, every section, ``footer``.
+
+    Parameters
+    ----------
+    header : str
+        Markdown put first, as it is.
+    sections : list of Section
+        The sections in order; each becomes a heading of ``level`` ``#`` signs, its ``before``
+        text, a six-column table (quantity, paper, fts, kind, why, test; a "does not reproduce"
+        kind in bold) when it has rows, and its ``after`` text.
+    footer : str
+        Markdown appended at the end, as it is.
+
+    Returns
+    -------
+    str
+        The document, with the how-to-read section (the kinds of :data:`KINDS` and the count of
+        rows of each) after the header.
+
+    Raises
+    ------
+    TypeError
+        A section's ``rows`` holds something that is not a :class:`Row`.
+    """
     for s in sections:
         for r in s.rows:
             if not isinstance(r, Row):
