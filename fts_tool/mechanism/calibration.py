@@ -39,7 +39,19 @@ RELAXED_BOUNDS = {"b": (1e-3, 100e-3), "t_bar": (0.3e-3, 10e-3), "h_e": (0.3e-3,
 
 @dataclass(frozen=True)
 class Calibration:
-    """A least-squares fit of :data:`NAMES` to :data:`TARGETS` at a design."""
+    """A least-squares fit of :data:`NAMES` to :data:`TARGETS` at a design.
+
+    Attributes
+    ----------
+    values : dict of str to float
+        The five :data:`NAMES`, fitted or pinned (m), in that order.
+    residuals : dict of str to float
+        Per target of :data:`TARGETS`: fitted / target - 1 (relative).
+    at_bounds : tuple of str
+        The fitted names within 1e-6 of their bound range from a bound.
+    performance : Performance
+        The mechanism's performance at the design with the fitted values.
+    """
 
     values: dict[str, float]
     residuals: dict[str, float]  # relative, fitted / target - 1

@@ -33,7 +33,20 @@ DOF_NAMES = ("x", "y", "theta")
 
 @dataclass
 class Element:
-    """One element: kind, end nodes and size expressions."""
+    """One element: kind, end nodes and size expressions.
+
+    Attributes
+    ----------
+    kind : str
+        ``"hinge"``, ``"beam"`` or ``"rigid"``.
+    i, j : int
+        Node ids of its ends; its local x axis runs from i to j.
+    sizes : dict of str to Expr
+        ``radius`` and ``thickness`` (hinge), ``thickness`` (beam) or ``height`` (rigid), as
+        expressions of the parameters (m).
+    name : str
+        Its name in messages and stress results (default: ``"<kind> <i>-<j>"`` when loaded).
+    """
 
     kind: str
     i: int

@@ -29,7 +29,26 @@ __all__ = ["Actuator", "Fatigue", "Performance", "evaluate", "goodman_safety_fac
 
 @dataclass(frozen=True)
 class Actuator:
-    """PEA and amplifier (FTS paper Sec. II-A, IV: PI P-887.51, amplifier gain 10)."""
+    """PEA and amplifier (FTS paper Sec. II-A, IV: PI P-887.51, amplifier gain 10).
+
+    Attributes
+    ----------
+    stiffness_n_per_m : float
+        PEA stiffness k_p (N/m), default 100e6.
+    free_stroke_m : float
+        PEA free stroke d_o (m) at `max_voltage_v`, default 15e-6.
+    max_voltage_v : float
+        Voltage at the PEA for the full free stroke (V), default 100.
+    amplifier_gain : float
+        Voltage gain of the amplifier (V/V), default 10.
+    capacitance_f : float
+        PEA capacitance C_p (F), default 3.1e-6 (datasheet).
+    amplifier_resistance_ohm : float
+        Amplifier output resistance R_a (ohm), default 48: not in the paper, chosen so that
+        R_a C_p matches the identified tau of Eq. 19.
+    damping_ratio : float
+        Damping ratio of the predicted plant, default 0.008 (the identified xi of Eq. 19).
+    """
 
     stiffness_n_per_m: float = 100e6
     free_stroke_m: float = 15e-6
@@ -44,7 +63,17 @@ class Actuator:
 
 @dataclass(frozen=True)
 class Fatigue:
-    """Fatigue data of spring steel for Eq. 4 (FTS paper Sec. II-B)."""
+    """Fatigue data of spring steel for Eq. 4 (FTS paper Sec. II-B).
+
+    Attributes
+    ----------
+    k_f : float
+        Fatigue notch factor K_f, default 1.4.
+    ultimate_pa : float
+        Ultimate tensile strength sigma_u (Pa), default 1274e6.
+    endurance_pa : float
+        Endurance limit sigma_e (Pa), default 700e6.
+    """
 
     k_f: float = 1.4
     ultimate_pa: float = 1274e6
@@ -143,6 +172,35 @@ class Performance:
 
     ``mode_shapes`` (B, 3N, n_modes), ``static_shape`` (B, 3N) and ``coordinates`` (node ->
     (x, y) arrays) are there when asked for.
+
+    Attributes
+    ----------
+    k_in_n_per_m : numpy.ndarray
+        Input stiffness 1/u_x,in under the unit PEA load (N/m).
+    k_out_n_per_m : numpy.ndarray
+        Output stiffness 1/u_x,out under a unit output force, the input free (N/m).
+    amplification : numpy.ndarray
+        Displacement amplification A_r = u_x,out / u_x,in under the PEA load.
+    f1_hz : numpy.ndarray
+        First natural frequency (Hz).
+    f2_hz : numpy.ndarray or None
+        Second natural frequency (Hz); ``None`` when only one mode was computed.
+    stroke_m : numpy.ndarray
+        Output stroke of Eq. 3 (m).
+    parasitic_ratio : numpy.ndarray
+        abs(u_y,out / u_x,out) under the PEA load.
+    max_stress_pa : numpy.ndarray
+        Peak stress over the flexures with the input driven through d_o (Pa).
+    max_stress_element : numpy.ndarray
+        Name of the element where that peak is (object array of str).
+    fatigue_safety_factor : numpy.ndarray
+        Goodman safety factor of Eq. 4 for that peak.
+    mode_shapes : numpy.ndarray or None
+        Mode shapes (B, 3N, n_modes) over all DOFs (zero on grounded ones).
+    static_shape : numpy.ndarray or None
+        Displacements (B, 3N) with the input driven through d_o.
+    coordinates : dict of int to (numpy.ndarray, numpy.ndarray), or None
+        Node id -> (x, y) coordinate arrays (m), each of shape (B,).
     """
 
     k_in_n_per_m: NDArray[np.float64]

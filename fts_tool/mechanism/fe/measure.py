@@ -71,7 +71,34 @@ def require_fe() -> None:
 
 @dataclass
 class FeResult:
-    """Figures of one FE run (and the mesh and mode shape when kept)."""
+    """Figures of one FE run (and the mesh and mode shape when kept).
+
+    Attributes
+    ----------
+    k_in_n_per_m, k_out_n_per_m : float
+        Input and output stiffness (N/m), scaled by the out-of-plane width b.
+    amplification : float
+        Displacement amplification A_r (output over input, area means over the discs).
+    f1_hz, f2_hz : float
+        The two lowest natural frequencies (Hz).
+    max_von_mises_pa : float
+        Peak von Mises stress anywhere at full stroke (Pa); mesh-dependent (see the module
+        docstring).
+    max_von_mises_at : str
+        The nearest element's name and the position of that peak (mm).
+    nodes, triangles : int
+        Mesh vertex and triangle counts.
+    plane : str
+        ``"stress"`` or ``"strain"``.
+    seconds : float
+        Wall time of the run (s).
+    hinge_stress_pa : dict of str to float
+        Peak von Mises stress in each notch hinge's throat (Pa), by element name.
+    mesh : tuple of (numpy.ndarray, numpy.ndarray) or None
+        Points (2, n) and triangles (3, m) when kept.
+    mode_shape : numpy.ndarray or None
+        First mode's (x, y) displacement at the vertices, shape (2, n), when kept.
+    """
 
     k_in_n_per_m: float
     k_out_n_per_m: float
