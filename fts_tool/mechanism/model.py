@@ -33,7 +33,20 @@ DOF_NAMES = ("x", "y", "theta")
 
 @dataclass
 class Element:
-    """One element: kind, end nodes and size expressions."""
+    """One element: kind, end nodes and size expressions.
+
+    Attributes
+    ----------
+    kind : str
+        ``"hinge"``, ``"beam"`` or ``"rigid"``.
+    i, j : int
+        Node ids of its ends; its local x axis runs from i to j.
+    sizes : dict of str to Expr
+        ``radius`` and ``thickness`` (hinge), ``thickness`` (beam) or ``height`` (rigid), as
+        expressions of the parameters (m).
+    name : str
+        Its name in messages and stress results (default: ``"<kind> <i>-<j>"`` when loaded).
+    """
 
     kind: str
     i: int
@@ -255,7 +268,35 @@ class Assembled:
 
 
 def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
-    """Read a mechanism definition (TOML)."""
+    """Read a mechanism definition (TOML).
+
+    The file has ``[parameters]`` (name = number, SI), ``[nodes]`` (node id = [x, y], each a
+    number or an expression of the parameters, m), ``[[elements]]`` (``type`` = ``"hinge"``
+    with ``radius`` and ``thickness``, ``"beam"`` with ``thickness`` or ``"rigid"`` with
+    ``height``; ``nodes`` = [i, j]; optional ``name``), ``[ground] nodes``, ``[input]`` (``node``
+    and optional ``moment_arm``, default 0), ``[output] node``, ``[material]`` (``E``, ``nu``,
+    ``rho``), and optionally ``[masses]`` (node id = point mass, kg), ``name`` (default: the
+    file's stem) and ``timoshenko`` (default true). The out-of-plane width is the parameter
+    ``b``, which :meth:`Mechanism.assemble` requires.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file, e.g. ``fts_tool/mechanism/templates/fts_zhu2019.toml``.
+
+    Returns
+    -------
+    Mechanism
+        The parsed mechanism, with its parameter defaults; nothing is assembled yet.
+
+    Raises
+    ------
+    InputError
+        The file cannot be read as TOML (from :func:`~fts_tool.io.read_toml`); a required key is
+        missing; an element's type is unknown; an expression is invalid or a node coordinate
+        uses a parameter that is not defined; an element or a ground, input, output or mass
+        references an undefined node (from :class:`Mechanism`).
+    """
     where = str(path)
     d = read_toml(path)
     try:

@@ -29,7 +29,26 @@ __all__ = ["Actuator", "Fatigue", "Performance", "evaluate", "goodman_safety_fac
 
 @dataclass(frozen=True)
 class Actuator:
-    """PEA and amplifier (FTS paper Sec. II-A, IV: PI P-887.51, amplifier gain 10)."""
+    """PEA and amplifier (FTS paper Sec. II-A, IV: PI P-887.51, amplifier gain 10).
+
+    Attributes
+    ----------
+    stiffness_n_per_m : float
+        PEA stiffness k_p (N/m), default 100e6.
+    free_stroke_m : float
+        PEA free stroke d_o (m) at `max_voltage_v`, default 15e-6.
+    max_voltage_v : float
+        Voltage at the PEA for the full free stroke (V), default 100.
+    amplifier_gain : float
+        Voltage gain of the amplifier (V/V), default 10.
+    capacitance_f : float
+        PEA capacitance C_p (F), default 3.1e-6 (datasheet).
+    amplifier_resistance_ohm : float
+        Amplifier output resistance R_a (ohm), default 48: not in the paper, chosen so that
+        R_a C_p matches the identified tau of Eq. 19.
+    damping_ratio : float
+        Damping ratio of the predicted plant, default 0.008 (the identified xi of Eq. 19).
+    """
 
     stiffness_n_per_m: float = 100e6
     free_stroke_m: float = 15e-6
@@ -44,7 +63,17 @@ class Actuator:
 
 @dataclass(frozen=True)
 class Fatigue:
-    """Fatigue data of spring steel for Eq. 4 (FTS paper Sec. II-B)."""
+    """Fatigue data of spring steel for Eq. 4 (FTS paper Sec. II-B).
+
+    Attributes
+    ----------
+    k_f : float
+        Fatigue notch factor K_f, default 1.4.
+    ultimate_pa : float
+        Ultimate tensile strength sigma_u (Pa), default 1274e6.
+    endurance_pa : float
+        Endurance limit sigma_e (Pa), default 700e6.
+    """
 
     k_f: float = 1.4
     ultimate_pa: float = 1274e6
@@ -54,7 +83,23 @@ class Fatigue:
 def eq3_stroke(k_in: NDArray | float, amplification: NDArray | float,
                actuator: Actuator = Actuator()) -> NDArray:
     """The stroke term of Eq. 3, s = k_p d_o A_r / (k_p + k_in): the PEA a spring k_p with free
-    stroke d_o working against the input stiffness (a one-DOF reading of the mechanism)."""
+    stroke d_o working against the input stiffness (a one-DOF reading of the mechanism).
+
+    Parameters
+    ----------
+    k_in : array_like
+        Input stiffness (N/m), scalar or shape (B,).
+    amplification : array_like
+        Displacement amplification ratio A_r (output over input), broadcastable with `k_in`.
+    actuator : Actuator, optional
+        Supplies k_p (``stiffness_n_per_m``) and d_o (``free_stroke_m``); default the
+        P-887.51 values of :class:`Actuator`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The output stroke s (m), shape ``broadcast(k_in, amplification).shape``.
+    """
     kp, d0 = actuator.stiffness_n_per_m, actuator.free_stroke_m
     return np.asarray(kp * d0 * np.asarray(amplification, float) / (kp + np.asarray(k_in,
                                                                                    float)))
@@ -68,6 +113,22 @@ def pea_spring_stroke(mech: Mechanism, values: dict[str, Any],
 
     Eq. 3 equals this solve when its k_in and A_r are taken along d (Sherman-Morrison); with the
     paper's k_in = 1/u_x,18 and A_r = u_x,4/u_x,18 it differs by the moment arm's share.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    values : dict of str to Any
+        Parameter values overriding the mechanism's defaults (SI), scalars (given arrays,
+        only the batch's first design is solved).
+    actuator : Actuator, optional
+        Supplies k_p (``stiffness_n_per_m``) and d_o (``free_stroke_m``); default
+        :class:`Actuator`.
+
+    Returns
+    -------
+    float
+        The x displacement of the output node (m).
     """
     asm = mech.assemble(values)
     free, kff, _ = asm.reduced()
@@ -83,7 +144,23 @@ def pea_spring_stroke(mech: Mechanism, values: dict[str, Any],
 
 
 def goodman_safety_factor(sigma_max: NDArray | float, f: Fatigue = Fatigue()) -> NDArray:
-    """Eq. 4 for a 0 -> sigma_max cycle (alternating = mean = sigma_max/2)."""
+    """Eq. 4 for a 0 -> sigma_max cycle (alternating = mean = sigma_max/2).
+
+    S_f = (K_f sigma_max / (2 sigma_e) + K_f sigma_max / (2 sigma_u))^-1.
+
+    Parameters
+    ----------
+    sigma_max : array_like
+        Peak stress of the cycle (Pa), any shape.
+    f : Fatigue, optional
+        Fatigue notch factor K_f, endurance limit sigma_e and ultimate strength sigma_u; default
+        the spring-steel values of :class:`Fatigue`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The safety factor (dimensionless), shape of `sigma_max`; ``inf`` where it is 0.
+    """
     s = np.asarray(sigma_max, float)
     with np.errstate(divide="ignore"):
         return 1.0 / (f.k_f * s / (2 * f.endurance_pa) + f.k_f * s / (2 * f.ultimate_pa))
@@ -95,6 +172,35 @@ class Performance:
 
     ``mode_shapes`` (B, 3N, n_modes), ``static_shape`` (B, 3N) and ``coordinates`` (node ->
     (x, y) arrays) are there when asked for.
+
+    Attributes
+    ----------
+    k_in_n_per_m : numpy.ndarray
+        Input stiffness 1/u_x,in under the unit PEA load (N/m).
+    k_out_n_per_m : numpy.ndarray
+        Output stiffness 1/u_x,out under a unit output force, the input free (N/m).
+    amplification : numpy.ndarray
+        Displacement amplification A_r = u_x,out / u_x,in under the PEA load.
+    f1_hz : numpy.ndarray
+        First natural frequency (Hz).
+    f2_hz : numpy.ndarray or None
+        Second natural frequency (Hz); ``None`` when only one mode was computed.
+    stroke_m : numpy.ndarray
+        Output stroke of Eq. 3 (m).
+    parasitic_ratio : numpy.ndarray
+        abs(u_y,out / u_x,out) under the PEA load.
+    max_stress_pa : numpy.ndarray
+        Peak stress over the flexures with the input driven through d_o (Pa).
+    max_stress_element : numpy.ndarray
+        Name of the element where that peak is (object array of str).
+    fatigue_safety_factor : numpy.ndarray
+        Goodman safety factor of Eq. 4 for that peak.
+    mode_shapes : numpy.ndarray or None
+        Mode shapes (B, 3N, n_modes) over all DOFs (zero on grounded ones).
+    static_shape : numpy.ndarray or None
+        Displacements (B, 3N) with the input driven through d_o.
+    coordinates : dict of int to (numpy.ndarray, numpy.ndarray), or None
+        Node id -> (x, y) coordinate arrays (m), each of shape (B,).
     """
 
     k_in_n_per_m: NDArray[np.float64]
@@ -125,7 +231,45 @@ class Performance:
 def evaluate(mech: Mechanism, values: dict[str, Any], actuator: Actuator = Actuator(),
              fatigue: Fatigue = Fatigue(), *, n_modes: int = 2,
              with_shapes: bool = False) -> Performance:
-    """Performance of one design or a batch (arrays of shape (B,) in ``values``)."""
+    """Performance of one design or a batch (arrays of shape (B,) in ``values``).
+
+    Two static load cases are solved: the unit PEA load [F_x = 1, M = l18] at the input node
+    (giving k_in, A_r, the parasitic ratio and, scaled to the input displacement d_o, the
+    stresses and the fatigue safety factor), and a unit x force at the output node with the
+    input free (k_out). The stroke is Eq. 3 (:func:`eq3_stroke`); the modes come from the
+    generalised eigenproblem of the assembled K and M.
+
+    Parameters
+    ----------
+    mech : Mechanism
+        The mechanism.
+    values : dict of str to Any
+        Parameter values overriding the mechanism's defaults (SI: m, kg); each a scalar or an
+        array of shape (B,) for a batch.
+    actuator : Actuator, optional
+        PEA stiffness and free stroke; default :class:`Actuator`.
+    fatigue : Fatigue, optional
+        Data of Eq. 4; default :class:`Fatigue`.
+    n_modes : int, optional
+        Number of natural frequencies computed (default 2); ``f2_hz`` is ``None`` when it is 1.
+    with_shapes : bool, optional
+        Also return the mode shapes, the static shape at full stroke and the node coordinates.
+        Default ``False``.
+
+    Returns
+    -------
+    Performance
+        Every figure as an array of shape (B,) (B = 1 for scalar values): stiffnesses (N/m),
+        amplification, f1 and f2 (Hz), stroke (m), parasitic ratio, peak stress (Pa) and the
+        element where it occurs, fatigue safety factor.
+
+    Raises
+    ------
+    InputError
+        From the assembly and solve: an unknown parameter name, a non-positive element size, a
+        hinge whose nodes are not 2R apart, a zero-length element, or a singular stiffness (a
+        mechanism mode).
+    """
     asm = mech.assemble(values)
     p = asm.params
     n_in, n_out = mech.input_node, mech.output_node
