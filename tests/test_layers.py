@@ -1,6 +1,7 @@
 """The package's layering and size rules, checked on the source (the restructure issue).
 
-- ``lti`` and ``sim`` import nothing of fts above ``errors``/``units``;
+- ``lti`` and ``sim`` import nothing of fts above ``errors``/``units``/``_args`` (the argument
+  checks, which import only ``errors``);
 - ``artefacts`` imports only the base (``errors``, ``units``, ``_version``, ``_files``);
 - ``verify`` never imports ``tuning``; ``ident`` never imports ``verify``;
 - only ``cli`` and ``workflows`` import ``plots``;
@@ -18,7 +19,7 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "fts_tool"
-BASE = {"fts_tool.errors", "fts_tool.units", "fts_tool._version"}
+BASE = {"fts_tool.errors", "fts_tool.units", "fts_tool._version", "fts_tool._args"}
 SUBJECTS = {"plant", "controller", "data", "config", "spec"}
 
 

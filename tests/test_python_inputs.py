@@ -137,7 +137,7 @@ def test_a_negative_hold_delay(plant: fts.Plant, controller: fts.Controller) -> 
     ({"scenarios": {"sine": {"bogus": 1.0}}}, "unknown key 'bogus'"),
 ])
 def test_requirements_in_python(kwargs: dict, expected: str) -> None:
-    text = _raises(lambda: fts.Requirements(**kwargs), "requirements")
+    text = _raises(lambda: fts.Requirements(**kwargs), "Requirements")
     assert expected in text
 
 

@@ -121,8 +121,9 @@ def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
         Appended to, in place: a note when the unit was taken from the column's name, and one
         when the default was assumed and ``option`` is not None.
     option : str, optional
-        Name of the parameter that sets this unit, cited as ``${option}`` in the note on an
-        assumed default; None (default) adds no such note.
+        Name of the parameter that sets this unit, cited as a ``${...}`` token (the
+        parameter's name in Python, its flag on the command line) in the note on an assumed
+        default; None (default) adds no such note.
 
     Returns
     -------

@@ -145,12 +145,12 @@ class Requirements:
             value = getattr(self, f.name)
             if f.name in ("scenarios", "source") or value is None:
                 continue
-            checked = _value(f.name, value, "${requirements}: " + f.name)
+            checked = _value(f.name, value, "Requirements." + f.name)
             if checked is not value:
                 object.__setattr__(self, f.name, checked)
         if self.scenarios:
             object.__setattr__(self, "scenarios",
-                               _scenario_tables(self.scenarios, "${requirements}"))
+                               _scenario_tables(self.scenarios, "Requirements"))
 
     def merged(self, **overrides: Any) -> Requirements:
         """These requirements with the non-None ``overrides`` (e.g. command-line options)."""
