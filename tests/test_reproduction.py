@@ -217,6 +217,32 @@ def test_eq18_hurwitz_interval():
     assert ctl.hurwitz_interval(unit.den, unit.num) == pytest.approx((-1.0, 3.0), abs=1e-9)
 
 
+def _within(seconds, f, *args):
+    """f(*args) in a daemon thread, failing (not hanging) if it takes longer than seconds."""
+    import threading
+
+    out = []
+    th = threading.Thread(target=lambda: out.append(f(*args)), daemon=True)
+    th.start()
+    th.join(seconds)
+    assert not th.is_alive(), f"{f.__name__}{args} did not return within {seconds} s"
+    return out[0]
+
+
+def test_hurwitz_interval_far_edges_terminate():
+    """Edges beyond ~4.5e3, where doubles are spaced more than 1e-12 apart, used to hang the
+    bisection. Routh on s^3 + 100 s^2 + 100 s + (1 + R): 1 + R > 0 and 100 * 100 > 1 + R, i.e.
+    R in (-1, 9999); s + 1e4 + R is Hurwitz for R > -1e4, with no upper edge (infinity, no
+    longer +2^60)."""
+    lo, hi = _within(10, ctl.hurwitz_interval, [1.0, 100.0, 100.0, 1.0], [1.0])
+    assert (lo, hi) == pytest.approx((-1.0, 9999.0), rel=1e-12, abs=1e-12)
+    lo, hi = _within(10, ctl.hurwitz_interval, [1.0, 1e4], [1.0])
+    assert lo == pytest.approx(-1e4, rel=1e-12)
+    assert hi == math.inf
+    assert _within(10, ctl.hurwitz_interval, [1.0, 1.0], [1.0]) == pytest.approx(
+        (-1.0, math.inf), abs=1e-12)
+
+
 # --- IFF paper: Eq. 34 -------------------------------------------------------------------------
 
 def test_eq34_by_eqs_11_12_gives_0_203():

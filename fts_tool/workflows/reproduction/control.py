@@ -145,11 +145,12 @@ def sine_errors(c: Any, model: Any, qc: Any, frequency_hz: float, amplitude: flo
 
 def hurwitz_interval(d: Any, n: Any) -> tuple[float, float]:
     """The interval of R around 0 for which d(s) + R n(s) is Hurwitz (bisection on
-    ``is_hurwitz``, each end to 1e-12).
+    ``is_hurwitz``, each end to 1e-12 or to the spacing of doubles there).
 
-    Each end is bracketed by doubling from +/-1 (at most 60 times) and then bisected to an
-    absolute width of 1e-12. A side that stays Hurwitz through all the doublings returns
-    +/-2^60 (about 1.15e18), not infinity.
+    Each end is bracketed by doubling from +/-1 (at most 60 times) and then bisected to a
+    width of max(1e-12, 4 eps |edge|) (an absolute 1e-12 alone cannot be reached beyond
+    about 4.5e3, where doubles are spaced wider). A side that stays Hurwitz through all the
+    doublings (up to +/-2^60, about 1.15e18) is taken as unbounded: +/-infinity.
 
     Parameters
     ----------
@@ -162,8 +163,9 @@ def hurwitz_interval(d: Any, n: Any) -> tuple[float, float]:
     -------
     tuple of (float, float)
         (lower, upper): the last values found Hurwitz on the negative and positive side; the
-        polynomial is Hurwitz for R strictly between the true edges, which are within 1e-12
-        outside these values.
+        polynomial is Hurwitz for R strictly between the true edges, which are within
+        max(1e-12, 4 eps |edge|) outside these values; ``-inf`` / ``inf`` for a side that is
+        still Hurwitz at -2^60 / 2^60.
 
     Raises
     ------
@@ -180,12 +182,19 @@ def hurwitz_interval(d: Any, n: Any) -> tuple[float, float]:
 
     def edge(sign: float) -> float:
         a, b = 0.0, sign
-        for _ in range(60):  # expand until unstable
+        for _ in range(61):  # expand until unstable: b = +/-1, 2, ..., 2^60
             if not ok(b):
                 break
             a, b = b, 2 * b
-        while abs(b - a) > 1e-12:
+        else:
+            return sign * math.inf  # still Hurwitz at 2^60: no edge on this side
+        # bisect to 1e-12, or to a few ulps where doubles are spaced wider than that (an
+        # absolute 1e-12 alone is never reached there: mid rounds to a or b and the loop
+        # would not end); the mid-equals-an-end test is a backstop of the same kind
+        while abs(b - a) > max(1e-12, 4 * np.finfo(float).eps * abs(b)):
             mid = (a + b) / 2
+            if mid in (a, b):
+                break
             a, b = (mid, b) if ok(mid) else (a, mid)
         return a
 
