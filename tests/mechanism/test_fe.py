@@ -171,3 +171,67 @@ def test_missing_extra_is_a_clear_error(monkeypatch):
     monkeypatch.setattr(measure, "fe_available", lambda: False)
     with pytest.raises(InputError, match=r"pip install '\.\[fe\]'"):
         fe_mod.require_fe()
+
+
+LEVER = """name = "lever"
+[material]
+E = 206e9
+nu = 0.26
+rho = 7860.0
+[parameters]
+R = 1.3e-3
+t_c = 0.4e-3
+L = 6e-3
+h = 4e-3
+b = 10e-3
+[nodes]
+1 = ["0", "0"]
+2 = ["0", "2*R"]
+3 = ["0", "2*R + L"]
+[[elements]]
+type = "hinge"
+nodes = [1, 2]
+radius = "R"
+thickness = "t_c"
+[[elements]]
+type = "beam"
+nodes = [2, 3]
+thickness = "h"
+[ground]
+nodes = [1]
+[input]
+node = 3
+[output]
+node = 3
+"""
+
+
+@pytest.fixture
+def lever(tmp_path):
+    """A grounded notch hinge (R = 1.3, t = 0.4 mm) carrying a 6 x 4 mm arm, driven in x at
+    the arm's end: the smallest mechanism the FE check meshes (about 1 s)."""
+    from fts_tool.mechanism.model import load_mechanism
+
+    path = tmp_path / "lever.toml"
+    path.write_text(LEVER)
+    return load_mechanism(path)
+
+
+@needs_fe
+def test_fe_stress_follows_the_actuators_free_stroke(lever):
+    """The FE stress is taken at the actuator's free stroke, as the matrix model's: with a
+    30 um free stroke the FE throat stress agrees with the matrix model's K_t 6M/(b t^2) (an
+    independent beam-theory computation, within 10 %; the two agreed within 15 % on the
+    template) rather than being half of it, the FE having used a hard-coded 15 um."""
+    from types import SimpleNamespace
+
+    from fts_tool.mechanism.performance import Actuator, Fatigue
+
+    cfg = SimpleNamespace(mechanism=lambda: lever, actuator=Actuator(free_stroke_m=30e-6),
+                          fatigue=Fatigue())
+    summary, fe = fe_mod.check_fe(cfg, {"t_c": 0.4e-3}, levels=(1.0,), with_correction=False)
+    from fts_tool.mechanism.performance import evaluate
+
+    matrix = float(evaluate(lever, {}, cfg.actuator).first("max_stress_pa"))
+    assert fe.hinge_stress_pa["hinge 1-2"] == pytest.approx(matrix, rel=0.10)
+    assert summary.max_von_mises_pa == fe.max_von_mises_pa

@@ -10,7 +10,8 @@ eigenproblem with the consistent mass (``eigsh``, shift-invert). Quadratic (P2) 
 triangles are used, in plane stress or plane strain, per unit out-of-plane width;
 stiffnesses are scaled by b.
 
-Stress at full stroke (the input driven through the PEA's free stroke, as the matrix model):
+Stress at full stroke (the input driven through the PEA's free stroke, the actuator's
+``free_stroke_m``, as the matrix model):
 the peak von Mises stress anywhere (it sits at a re-entrant corner, such as a leaf's root,
 where the elastic stress is singular, so it is a mesh-dependent value) and, per notch hinge,
 the peak in its throat (within R/2 of the notch centre along the hinge, inside the notch
@@ -30,6 +31,7 @@ from numpy.typing import NDArray
 from ...artefacts import FeCheck, FeMesh, FeRow
 from ...errors import InputError
 from ...progress import Progress
+from ..performance import Actuator
 from .mesh import MechanismMesh, element_width, gmsh_session, mesh_mechanism
 from .solve import elastic, elastic_basis, lowest_modes, mass_matrix, materials, solve_static
 
@@ -37,6 +39,7 @@ __all__ = ["fe_available", "require_fe", "FeResult", "mechanism_fe", "hinge_stif
            "cantilever_fe", "check_fe", "INSTALL_HINT"]
 
 INSTALL_HINT = ("pip install '.[fe]' from the fts checkout (scikit-fem and gmsh wheels)")
+FREE_STROKE_M = Actuator().free_stroke_m  # mechanism_fe's default: the P-887.51's 15 um
 
 
 def fe_available() -> bool:
@@ -82,8 +85,8 @@ class FeResult:
     f1_hz, f2_hz : float
         The two lowest natural frequencies (Hz).
     max_von_mises_pa : float
-        Peak von Mises stress anywhere at full stroke (Pa); mesh-dependent (see the module
-        docstring).
+        Peak von Mises stress anywhere at full stroke (the input moved by the free stroke, Pa);
+        mesh-dependent (see the module docstring).
     max_von_mises_at : str
         The nearest element's name and the position of that peak (mm).
     nodes, triangles : int
@@ -177,13 +180,14 @@ def _disc_load(basis: Any, centre: NDArray, rad: float, moment_arm: float, node:
 
 def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
                  hinge_size: float | None = None, global_size: float | None = None,
-                 node_radius: float | None = None, keep_mesh: bool = False) -> FeResult:
+                 node_radius: float | None = None, keep_mesh: bool = False,
+                 free_stroke_m: float = FREE_STROKE_M) -> FeResult:
     """2D FE of a mechanism design (see the module docstring).
 
     The design is meshed (:func:`~fts_tool.mechanism.fe.mesh.mesh_mechanism`), the end faces at
     the grounded nodes are clamped, and two static cases are solved: the unit PEA load (with
     its moment arm) on the input disc, giving k_in, A_r and, scaled so that the input moves by
-    15 um, the von Mises stresses; and a unit x force on the output disc, giving k_out. The
+    `free_stroke_m`, the von Mises stresses; and a unit x force on the output disc, giving k_out. The
     two lowest modes come from the consistent-mass eigenproblem.
 
     Parameters
@@ -205,6 +209,10 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
     keep_mesh : bool, optional
         Keep the mesh (points, triangles) and the first mode shape (x and y at the vertices,
         shape (2, n)) in the result. Default ``False``.
+    free_stroke_m : float, optional
+        The PEA's free stroke d_o (m) through which the input is driven for the stresses, as
+        the matrix model's (``Actuator.free_stroke_m``); default 15e-6, the
+        :class:`~fts_tool.mechanism.performance.Actuator` default.
 
     Returns
     -------
@@ -236,9 +244,10 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
     x_in, x4, x4_out = float(m_in @ u_in), float(m_out @ u_in), float(m_out @ u_out)
     free = np.setdiff1d(np.arange(basis.N), fixed)
     freqs, vecs = lowest_modes(K, mass_matrix(basis, rho), free)
-    # von Mises at full stroke (the PEA's free stroke at the input, as the matrix model)
+    # von Mises at full stroke (the PEA's free stroke at the input, as the matrix model: the
+    # caller's actuator, not a fixed 15 um, so a changed free stroke moves both alike)
     lam, mu = materials(E, nu, plane)
-    vm_field, qp = _von_mises_field(basis, u_in * (15e-6 / x_in), lam, mu, plane)
+    vm_field, qp = _von_mises_field(basis, u_in * (free_stroke_m / x_in), lam, mu, plane)
     vm, at = _peak(vm_field, qp, mech, m.xy)
     throat = _throat_stress(vm_field, qp, mech, m.seg, p)
     shape = np.zeros(basis.N)
@@ -449,7 +458,8 @@ def check_fe(cfg: Any, design: dict[str, float], *, plane: str = "stress",
     One FE run per entry of `levels`, with hinge element size t_c / 5 * level and global size
     4 t_c * level (t_c = ``design["t_c"]``); the last run is the one compared, and the
     convergence figure is last / first - 1. The matrix model is evaluated at the design as it
-    is and, with `with_correction`, with ``hinge_correction = 1``.
+    is and, with `with_correction`, with ``hinge_correction = 1``. Both take their stresses
+    with the input driven through ``cfg.actuator.free_stroke_m``.
 
     Parameters
     ----------
@@ -489,7 +499,8 @@ def check_fe(cfg: Any, design: dict[str, float], *, plane: str = "stress",
         if progress is not None:
             progress(f"FE check: mesh {i + 1} of {len(levels)}", i, len(levels))
         runs.append(mechanism_fe(mech, design, plane=plane, hinge_size=t_c / 5 * lv,
-                                 global_size=4 * t_c * lv, keep_mesh=(i == len(levels) - 1)))
+                                 global_size=4 * t_c * lv, keep_mesh=(i == len(levels) - 1),
+                                 free_stroke_m=cfg.actuator.free_stroke_m))
     if progress is not None:
         progress(f"FE check: {len(levels)} meshes solved", len(levels), len(levels))
     fe = runs[-1]

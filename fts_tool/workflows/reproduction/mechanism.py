@@ -135,7 +135,9 @@ def _fe_witness(cfg: Any) -> dict[str, Any]:
 
     require_fe()
     mech = cfg.mechanism()
-    return {plane: mechanism_fe(mech, cfg.design, plane=plane) for plane in ("stress", "strain")}
+    return {plane: mechanism_fe(mech, cfg.design, plane=plane,
+                                free_stroke_m=cfg.actuator.free_stroke_m)
+            for plane in ("stress", "strain")}
 
 
 def _unfitted_rows(p: Any, fe: dict[str, Any]) -> list[Row]:
