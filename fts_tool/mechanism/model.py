@@ -267,6 +267,44 @@ class Assembled:
         return np.sqrt(np.maximum(lam[..., :n], 0)) / (2 * np.pi), out
 
 
+def _number(v: Any, where: str) -> float:
+    """A finite number (int or float; a numeric string as before) or an InputError at where."""
+    if not isinstance(v, bool):
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            pass
+        else:
+            if np.isfinite(x):
+                return x
+    raise InputError(f"expected a finite number, found {v!r}", where=where)
+
+
+def _node_id(v: Any, where: str) -> int:
+    """A node id: an integer (a TOML key is a string of one) or an InputError at where."""
+    if isinstance(v, int) and not isinstance(v, bool):
+        return v
+    if isinstance(v, str) and v.strip().lstrip("+-").isdigit():
+        return int(v)
+    raise InputError(f"expected an integer node id, found {v!r}", where=where)
+
+
+def _table(d: Any, key: str, where: str) -> dict[str, Any]:
+    """``d[key]`` as a TOML table (missing: KeyError, reported as a missing key)."""
+    v = d[key]
+    if not isinstance(v, dict):
+        raise InputError(f"expected a table [{key}], found {v!r}", where=f"{where}: {key}")
+    return v
+
+
+def _list(v: Any, where: str, n: int | None = None) -> list[Any]:
+    """``v`` as a list (of ``n`` items when given) or an InputError at where."""
+    if not isinstance(v, list) or (n is not None and len(v) != n):
+        what = f"a list of {n} items" if n is not None else "a list"
+        raise InputError(f"expected {what}, found {v!r}", where=where)
+    return v
+
+
 def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
     """Read a mechanism definition (TOML).
 
@@ -278,6 +316,10 @@ def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
     ``rho``), and optionally ``[masses]`` (node id = point mass, kg), ``name`` (default: the
     file's stem) and ``timoshenko`` (default true). The out-of-plane width is the parameter
     ``b``, which :meth:`Mechanism.assemble` requires.
+
+    Everything is checked here, before anything is assembled: every value's type, and every
+    expression (node coordinates, element sizes, point masses, the moment arm) against the
+    parameters defined; each error names the file and the field.
 
     Parameters
     ----------
@@ -293,44 +335,68 @@ def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
     ------
     InputError
         The file cannot be read as TOML (from :func:`~fts_tool.io.read_toml`); a required key is
-        missing; an element's type is unknown; an expression is invalid or a node coordinate
-        uses a parameter that is not defined; an element or a ground, input, output or mass
-        references an undefined node (from :class:`Mechanism`).
+        missing (the parameter ``b`` and the material's ``E``, ``nu``, ``rho`` included); a
+        parameter or material value is not a finite number; a node id is not an integer; a
+        section is not a table, or a coordinate pair, an element's ``nodes`` or the ground
+        ``nodes`` not a list (of two items for the first two); an element's type is unknown;
+        an expression is invalid or uses a parameter that is not defined; an element or a
+        ground, input, output or mass references an undefined node (from :class:`Mechanism`).
     """
     where = str(path)
     d = read_toml(path)
     try:
-        params = {k: float(v) for k, v in d["parameters"].items()}
-        nodes = {int(k): (compile_expr(v[0], f"{where}: nodes.{k}"),
-                          compile_expr(v[1], f"{where}: nodes.{k}"))
-                 for k, v in d["nodes"].items()}
+        params = {k: _number(v, f"{where}: parameters.{k}")
+                  for k, v in _table(d, "parameters", where).items()}
+        nodes = {}
+        for k, v in _table(d, "nodes", where).items():
+            at = f"{where}: nodes.{k}"
+            x, y = _list(v, at, 2)
+            nodes[_node_id(k, at)] = (compile_expr(x, at), compile_expr(y, at))
         elems = []
-        for k, e in enumerate(d["elements"]):
+        for k, e in enumerate(_list(d["elements"], f"{where}: elements")):
+            at = f"{where}: elements[{k}]"
+            if not isinstance(e, dict):
+                raise InputError(f"expected a table, found {e!r}", where=at)
             kind = e["type"]
             if kind not in ELEMENT_TYPES:
                 raise InputError(f"unknown element type {kind!r}; expected one of: "
-                                 f"{', '.join(ELEMENT_TYPES)}", where=f"{where}: elements[{k}]")
-            sizes = {s: compile_expr(e[s], f"{where}: elements[{k}].{s}")
-                     for s in ELEMENT_TYPES[kind]}
-            elems.append(Element(kind, int(e["nodes"][0]), int(e["nodes"][1]), sizes,
-                                 e.get("name", f"{kind} {e['nodes'][0]}-{e['nodes'][1]}")))
-        masses = {int(k): compile_expr(v, f"{where}: masses.{k}")
-                  for k, v in d.get("masses", {}).items()}
+                                 f"{', '.join(ELEMENT_TYPES)}", where=at)
+            sizes = {s: compile_expr(e[s], f"{at}.{s}") for s in ELEMENT_TYPES[kind]}
+            i, j = (_node_id(n, f"{at}.nodes") for n in _list(e["nodes"], f"{at}.nodes", 2))
+            elems.append(Element(kind, i, j, sizes, str(e.get("name", f"{kind} {i}-{j}"))))
+        masses = {_node_id(k, f"{where}: masses.{k}"): compile_expr(v, f"{where}: masses.{k}")
+                  for k, v in (_table(d, "masses", where) if "masses" in d else {}).items()}
+        inp = _table(d, "input", where)
+        material = {k: _number(v, f"{where}: material.{k}")
+                    for k, v in _table(d, "material", where).items()}
+        for k in ("E", "nu", "rho"):  # what assemble reads: a KeyError there otherwise
+            if k not in material:
+                raise InputError(f"missing key '{k}'", where=f"{where}: material")
         mech = Mechanism(
-            name=d.get("name", Path(path).stem), parameters=params, nodes=nodes,
-            elements=elems, ground=[int(n) for n in d["ground"]["nodes"]],
-            input_node=int(d["input"]["node"]),
-            input_moment_arm=compile_expr(d["input"].get("moment_arm", 0.0),
+            name=str(d.get("name", Path(path).stem)), parameters=params, nodes=nodes,
+            elements=elems,
+            ground=[_node_id(n, f"{where}: ground.nodes")
+                    for n in _list(_table(d, "ground", where)["nodes"], f"{where}: ground.nodes")],
+            input_node=_node_id(inp["node"], f"{where}: input.node"),
+            input_moment_arm=compile_expr(inp.get("moment_arm", 0.0),
                                           f"{where}: input.moment_arm"),
-            output_node=int(d["output"]["node"]), point_masses=masses,
-            material={k: float(v) for k, v in d["material"].items()},
+            output_node=_node_id(_table(d, "output", where)["node"], f"{where}: output.node"),
+            point_masses=masses, material=material,
             timoshenko=bool(d.get("timoshenko", True)))
     except KeyError as err:
         raise InputError(f"missing key {err}", where=where) from None
-    for expr_owner in [*nodes.values()]:
-        for ex in expr_owner:
-            bad = ex.names - set(params)
-            if bad:
-                raise InputError(f"expression {ex.text!r} uses unknown parameter(s) "
-                                 f"{sorted(bad)}", where=ex.where)
+    if "b" not in params:  # the out-of-plane width, which every assembly reads
+        raise InputError("missing key 'b' (the out-of-plane width, m)",
+                         where=f"{where}: parameters")
+    # every expression, not only the coordinates: a size, mass or moment arm naming an
+    # undefined parameter would otherwise fail only when first assembled
+    exprs = [ex for xy in nodes.values() for ex in xy]
+    exprs += [ex for e in elems for ex in e.sizes.values()]
+    exprs += [*masses.values(), mech.input_moment_arm]
+    for ex in exprs:
+        bad = ex.names - set(params)
+        if bad:
+            raise InputError(f"expression {ex.text!r} uses unknown parameter(s) "
+                             f"{sorted(bad)}; known: {', '.join(sorted(params))}",
+                             where=ex.where)
     return mech

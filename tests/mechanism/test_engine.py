@@ -154,3 +154,42 @@ def test_batch_equals_single(tmp_path):
     for k, t in enumerate(ts):
         (u1,) = m.assemble({"t": t}).solve({(3, 0): 1.0})
         assert ub[k] == pytest.approx(u1[0], rel=1e-12)
+
+
+LEAF = ("[parameters]\nL = 4.6e-3\nt = 0.4e-3\nb = 1e-2\n[nodes]\n1 = ['0', '0']\n"
+        "2 = ['0', 'L']\n" + beam(1, 2) + "[ground]\nnodes = [1]\n[input]\nnode = 2\n"
+        "[output]\nnode = 2\n")
+
+
+@pytest.mark.parametrize("old, new, field, found", [
+    ("b = 1e-2", "b = 'abc'", "parameters.b", "expected a finite number, found 'abc'"),
+    ("thickness = 't'", "thickness = 'tt'", r"elements\[0\]\.thickness", r"\['tt'\]"),
+    ("[input]\nnode = 2", "[input]\nnode = 2\nmoment_arm = 'arm'", "input.moment_arm",
+     r"\['arm'\]"),
+    ("[output]", "[masses]\n2 = 'm_tool'\n[output]", "masses.2", r"\['m_tool'\]"),
+    ("2 = ['0', 'L']", "two = ['0', 'L']", "nodes.two", "expected an integer node id"),
+    ("2 = ['0', 'L']", "2 = ['0']", "nodes.2", "expected a list of 2 items"),
+    ("nodes = [1, 2]", "nodes = [1, 'x']", r"elements\[0\]\.nodes", "integer node id"),
+    ("nodes = [1]\n[input]", "nodes = 1\n[input]", "ground.nodes", "expected a list"),
+    ("b = 1e-2\n", "", "parameters", "missing key 'b'"),
+])
+def test_load_checks_every_field(tmp_path, old, new, field, found):
+    """Every bad value is an InputError at load time naming the file and the field: a
+    non-numeric parameter was a bare ValueError, and unknown names in element sizes, masses
+    and the moment arm surfaced only when the mechanism was first assembled."""
+    assert old in LEAF
+    with pytest.raises(InputError, match=rf"m\.toml: {field}: .*{found}"):
+        mech_from(tmp_path, LEAF.replace(old, new, 1))
+
+
+@pytest.mark.parametrize("old, new, field", [
+    (f"E = {E}\n", "", "material: missing key 'E'"),
+    (f"E = {E}", "E = 'steel'", "material.E: expected a finite number, found 'steel'"),
+])
+def test_load_checks_the_material(tmp_path, old, new, field):
+    """The material is read at assembly: a missing E was a raw KeyError there."""
+    p = tmp_path / "m.toml"
+    text = (f"name = 'check'\n[material]\nE = {E}\nnu = {NU}\nrho = {RHO}\n" + LEAF)
+    p.write_text(text.replace(old, new, 1))
+    with pytest.raises(InputError, match=rf"m\.toml: {field}"):
+        load_mechanism(p)
