@@ -118,9 +118,37 @@ class Mechanism:
 
         Elements of one kind are evaluated together, (B, n_e) at a time, so one design costs
         a fixed number of numpy calls whatever the element count.
+
+        A parameter ``hinge_correction``, when the mechanism has one, is a per-design flag:
+        0 gives the analytical (Euler-Bernoulli + shear) hinge compliances, 1 multiplies them
+        by the plane-stress 2D-FE calibration factors (:func:`_hinge_fe_factors`); in a batch
+        each design gets its own.
+
+        Parameters
+        ----------
+        values : dict of str to Any
+            Parameter values overriding the defaults (SI), scalars or arrays of shape (B,).
+
+        Returns
+        -------
+        Assembled
+            K and M of shape (B, 3N, 3N) with what statics and modes need.
+
+        Raises
+        ------
+        InputError
+            An unknown parameter name; ``hinge_correction`` other than 0 or 1; a non-positive
+            element size; a zero-length element; a hinge whose nodes are not 2R apart.
         """
         p = self.resolve(values)
         batch = int(max(np.size(v) for v in p.values()))
+        # hinge_correction is a flag per design (0: analytical hinges, 1: FE-calibrated); a
+        # fraction has no meaning (the factors are not a weight), so it is refused
+        hc = np.broadcast_to(np.asarray(p.get("hinge_correction", 0.0), float), (batch,))
+        if not np.all((hc == 0.0) | (hc == 1.0)):
+            bad = hc[(hc != 0.0) & (hc != 1.0)][0]
+            raise InputError(f"hinge_correction: expected 0 (analytical hinges) or 1 "
+                             f"(FE-calibrated), found {bad:g}", where=self.name)
         E, nu, rho = self.material["E"], self.material["nu"], self.material["rho"]
 
         memo: dict[str, NDArray[np.float64]] = {}
@@ -158,8 +186,9 @@ class Mechanism:
                 R, t = sz["radius"], sz["thickness"]
                 if np.any(np.abs(L - 2 * R) > 1e-9 + 1e-6 * L):
                     raise InputError("hinge nodes must be 2R apart", where=self.name)
-                corr = _hinge_fe_factors(R, t) if float(np.max(p.get(
-                    "hinge_correction", 0.0))) else None
+                # per design: the factors where its flag is 1, ones (unscaled) where it is 0
+                corr = np.where(hc[:, None, None] == 1.0, _hinge_fe_factors(R, t), 1.0) \
+                    if np.any(hc) else None
                 C = el.hinge_compliance(R, t, bb, E, nu, shear=self.timoshenko,
                                         correction=corr)
                 Me = el.hinge_mass(R, t, bb, rho)

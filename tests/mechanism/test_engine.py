@@ -193,3 +193,25 @@ def test_load_checks_the_material(tmp_path, old, new, field):
     p.write_text(text.replace(old, new, 1))
     with pytest.raises(InputError, match=rf"m\.toml: {field}"):
         load_mechanism(p)
+
+
+def test_hinge_correction_is_a_flag_per_design(tmp_path):
+    """A grounded hinge under a unit tip moment rotates by c_tt: the analytical value for a
+    design with hinge_correction = 0 and c_tt / (0.9973 - 0.3693 r + 0.1490 r^2), r = t/R (the
+    FE calibration of shared/notes/mechanism-model.md Sec. 1.2), for one with 1, each in the
+    same batch (one non-zero value used to switch every design to the correction). A fraction
+    is refused: the parameter is a flag, not a weight."""
+    R, t = 1.3e-3, 0.4e-3
+    body = (f"[parameters]\nR = {R}\nt = {t}\nb = {B}\nhinge_correction = 0.0\n[nodes]\n"
+            "1 = ['0', '0']\n2 = ['2*R', '0']\n[[elements]]\ntype = 'hinge'\nnodes = [1, 2]\n"
+            "radius = 'R'\nthickness = 't'\n[ground]\nnodes = [1]\n[input]\nnode = 2\n"
+            "[output]\nnode = 2\n")
+    m = mech_from(tmp_path, body, timoshenko=True)
+    ctt = hinge_compliance(R, t, B, E, NU)[2, 2]
+    r = t / R
+    factor = 1 / (0.9973 - 0.3693 * r + 0.1490 * r**2)
+    (u,) = m.assemble({"hinge_correction": np.array([0.0, 1.0, 0.0])}).solve({(2, 2): 1.0})
+    theta = u[:, m.dof(2, 2)]
+    assert theta == pytest.approx([ctt, ctt * factor, ctt], rel=1e-9)
+    with pytest.raises(InputError, match="hinge_correction: expected 0 .* or 1 .*found 0.5"):
+        m.assemble({"hinge_correction": np.array([0.0, 0.5])})
