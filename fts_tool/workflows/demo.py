@@ -274,8 +274,28 @@ def run_demo(out: str | os.PathLike[str], *, command: list[str] | None = None,
     return summary
 
 
+NONE = "none"  # a missing figure, as report.html shows one (infinite or not measurable)
+
+
+def _fig(v: float | None, spec: str) -> str:
+    """``v`` formatted with ``spec``, or :data:`NONE` for None or a non-finite value."""
+    return NONE if v is None or not np.isfinite(v) else format(v, spec)
+
+
+def _figs(values: list[tuple[float | None, str]], unit: str) -> str:
+    """Figures joined by " / " with their common unit (dropped when every one is missing)."""
+    parts = [_fig(v, spec) for v, spec in values]
+    return " / ".join(parts) + (f" {unit}" if any(x != NONE for x in parts) else "")
+
+
 def _rows(s: DemoSummary) -> list[tuple[str, str]]:
-    """The chain's figures, (quantity, value) in display units (report.md, report.html)."""
+    """The chain's figures, (quantity, value) in display units (report.md, report.html); an
+    optional figure that is None (or NaN) reads ``none``."""
+    gm = NONE if s.gain_margin is None else \
+        f"{s.gain_margin:.2f} ({_figs([(s.gain_margin_db, '.1f')], 'dB')})"
+    pm = _fig(s.phase_margin_deg, ".1f")
+    if pm != NONE:
+        pm += "°" + ("" if s.phase_margin_hz is None else f" at {s.phase_margin_hz:.0f} Hz")
     return [
         ("mechanism stroke", f"{s.stroke_um:.2f} µm"),
         ("mechanism f1", f"{s.f1_hz:.0f} Hz"),
@@ -284,13 +304,14 @@ def _rows(s: DemoSummary) -> list[tuple[str, str]]:
          f" / {s.identified_gain_um_per_v:.4f} µm/V"),
         ("PID ρ1 / ρ2 / ρ3", f"{s.kp_v_per_um:.3f} V/µm / {s.ki_v_per_um_s:.0f} V/(µm·s) "
          f"/ {s.kd_v_s_per_um:.3e} V·s/µm"),
-        ("gain margin", f"{s.gain_margin:.2f} ({s.gain_margin_db:.1f} dB)"),
-        ("phase margin", f"{s.phase_margin_deg:.1f}° at {s.phase_margin_hz:.0f} Hz"),
-        ("gain crossover (lowest)", f"{s.crossover_hz:.0f} Hz"),
-        ("−3 dB bandwidth PID / PID+FF", f"{s.bandwidth_pid_hz:.0f} / "
-         f"{s.bandwidth_full_hz:.0f} Hz"),
+        ("gain margin", gm),
+        ("phase margin", pm),
+        ("gain crossover (lowest)", _figs([(s.crossover_hz, ".0f")], "Hz")),
+        ("−3 dB bandwidth PID / PID+FF",
+         _figs([(s.bandwidth_pid_hz, ".0f"), (s.bandwidth_full_hz, ".0f")], "Hz")),
         ("100 Hz, 5 µm tracking, max error PID / +FF / +FF+DOB",
-         f"{s.error_pid_um:.3f} / {s.error_pid_ff_um:.3f} / {s.error_pid_ff_dob_um:.3f} µm"),
+         _figs([(s.error_pid_um, ".3f"), (s.error_pid_ff_um, ".3f"),
+                (s.error_pid_ff_dob_um, ".3f")], "µm")),
     ]
 
 
@@ -300,8 +321,8 @@ def markdown(s: DemoSummary, report: Any) -> str:
     Parameters
     ----------
     s : DemoSummary
-        The chain's figures; every optional figure (margins, crossovers, bandwidths) must be
-        set, since each is formatted as a number.
+        The chain's figures; an optional figure (margins, crossovers, bandwidths) that is None
+        reads ``none`` (infinite or not measurable, as in ``report.html``).
     report : Report
         The verification report artefact of the ``check`` step; its ``checks`` become the
         second table (name, value, limit with unit, pass/FAIL).
@@ -310,7 +331,8 @@ def markdown(s: DemoSummary, report: Any) -> str:
     -------
     str
         Markdown: the PASSED/FAILED verdict with the total time, the table of figures in
-        display units (µm, Hz, N/µm, V/µm), the checks table, the list of artefacts, the plot
+        display units (µm, Hz, N/µm, V/µm; ``none`` for a missing figure, with a note
+        under the table), the checks table, the list of artefacts, the plot
         images (``convergence.png``, ``mode.png``, ``bode.png``, ``nyquist.png``,
         ``verify/tracking_pid_ff_dob_sine.png``, as relative links) and any warnings.
     """
@@ -319,6 +341,7 @@ def markdown(s: DemoSummary, report: Any) -> str:
              f"Verification: **{'PASSED' if s.passed else 'FAILED'}** "
              f"({s.seconds:.1f} s in all).", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {a} | {b} |" for a, b in rows]
+    lines += ["", f"{NONE} = infinite (e.g. no phase crossing) or not measurable."]
     lines += ["", "| check | value | limit | result |", "|---|---|---|---|"]
     lines += [f"| {c.name} | {c.value} | {c.limit} {c.unit} | {'pass' if c.passed else 'FAIL'} |"
               for c in report.checks]
