@@ -399,11 +399,18 @@ def hinge_stiffness_fe(R: float, t: float, E: float, nu: float, *, plane: str = 
 
 def cantilever_fe(L: float, t: float, E: float, nu: float, *, plane: str = "strain",
                   size: float | None = None) -> float:
-    """Tip stiffness (N/m per metre of width) of a clamped leaf under a uniform tip shear.
+    """Tip stiffness (N/m per metre of width) of a clamped leaf under a tip shear force
+    spread equally over the tip face's nodes.
 
     The leaf is an L x t rectangle clamped on its x = 0 face; the unit y force is split
     equally over the y DOFs of the tip face's P2 nodes (vertices and mid-side nodes alike),
-    and the deflection is their mean.
+    and the deflection is their mean. That is not the consistent nodal load of a uniform
+    traction (1/6, 2/3, 1/6 of each quadratic edge's share), but only the distribution
+    over the tip face differs, so by Saint-Venant the stiffness does not notice: the
+    consistent load changes it by 1e-5 at L/t = 11.5 and 5e-4 at L/t = 3, far inside the
+    1 % of the closed-form checks (3 E' I / L^3; Timoshenko's L^3/(3 E' I) + L/(kappa G t)
+    with kappa = 5/6 is 0.2 % softer at L/t = 11.5, the fully clamped root face being stiffer
+    than beam theory's).
 
     Parameters
     ----------
