@@ -235,3 +235,23 @@ def test_fe_stress_follows_the_actuators_free_stroke(lever):
     matrix = float(evaluate(lever, {}, cfg.actuator).first("max_stress_pa"))
     assert fe.hinge_stress_pa["hinge 1-2"] == pytest.approx(matrix, rel=0.10)
     assert summary.max_von_mises_pa == fe.max_von_mises_pa
+
+
+@needs_fe
+def test_a_mechanism_without_hinges_needs_the_mesh_sizes(tmp_path):
+    """The default mesh sizes follow the thinnest hinge: without one, min() of nothing was a
+    bare ValueError; now an InputError that says which sizes to give, and with both given
+    the hinge-free body meshes."""
+    from fts_tool.mechanism.fe.mesh import mesh_mechanism
+    from fts_tool.mechanism.model import load_mechanism
+
+    path = tmp_path / "arm.toml"
+    path.write_text(LEVER.replace('type = "hinge"\nnodes = [1, 2]\nradius = "R"\n'
+                                  'thickness = "t_c"', 'type = "beam"\nnodes = [1, 2]\n'
+                                  'thickness = "h"'))
+    arm = load_mechanism(path)
+    assert not any(e.kind == "hinge" for e in arm.elements)
+    with pytest.raises(InputError, match=r"expected a hinge, found none.*hinge_size"):
+        fe_mod.mechanism_fe(arm, {})
+    m = mesh_mechanism(arm, arm.resolve({}), hinge_size=1e-3, global_size=1e-3)
+    assert m.triangles.shape[0] == 3 and m.triangles.shape[1] > 10

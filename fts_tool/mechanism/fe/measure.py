@@ -194,7 +194,8 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
     ----------
     mech : Mechanism
         The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`); it needs a parameter
-        ``b`` (out-of-plane width, m) and at least one hinge.
+        ``b`` (out-of-plane width, m) and at least one hinge unless `hinge_size` and
+        `global_size` are both given.
     values : dict of str to float
         Parameter values overriding the mechanism's defaults (scalars, SI).
     plane : str, optional
@@ -225,8 +226,9 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
     ------
     InputError
         The extra ``fe`` is missing; an unknown parameter name; `plane` is neither
-        ``"stress"`` nor ``"strain"``; no mesh node lies on a grounded face; no material lies
-        within `node_radius` of the input or output node.
+        ``"stress"`` nor ``"strain"``; no hinge to take the default mesh sizes from; no mesh
+        node lies on a grounded face; no material lies within `node_radius` of the input or
+        output node.
     """
     require_fe()
     t0 = time.perf_counter()

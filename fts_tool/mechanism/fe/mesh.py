@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ...errors import InputError
+
 __all__ = ["gmsh_session", "mesh_to_arrays", "element_width", "physical_layout",
            "mesh_mechanism", "MechanismMesh"]
 
@@ -278,7 +280,8 @@ def mesh_mechanism(mech: Any, p: dict[str, Any], *, hinge_size: float | None = N
     Parameters
     ----------
     mech : Mechanism
-        The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`); it must have a hinge.
+        The mechanism (:class:`~fts_tool.mechanism.model.Mechanism`); it must have a hinge
+        unless both sizes are given.
     p : dict of str to Any
         The resolved parameter values of one design (scalars, SI).
     hinge_size : float or None, optional
@@ -294,9 +297,21 @@ def mesh_mechanism(mech: Any, p: dict[str, Any], *, hinge_size: float | None = N
     MechanismMesh
         The vertices (2, n) and triangles (3, m), the node positions and element segments of
         :func:`physical_layout`, and the load-disc radius.
+
+    Raises
+    ------
+    InputError
+        The mechanism has no notch hinge and `hinge_size` or `global_size` is not given.
     """
     xy, seg = physical_layout(mech, p)
-    t_min = min(float(e.sizes["thickness"](p)) for e in mech.elements if e.kind == "hinge")
+    if not (hinge_size and global_size):
+        # the default sizes follow the thinnest hinge; without one they must be given
+        hinges = [float(e.sizes["thickness"](p)) for e in mech.elements if e.kind == "hinge"]
+        if not hinges:
+            raise InputError("the default mesh sizes follow the thinnest notch hinge: expected "
+                             "a hinge, found none", where=f"{mech.name}: elements",
+                             hint="give ${hinge_size} and ${global_size} (m)")
+        t_min = min(hinges)
     hs = hinge_size or t_min / 5
     gs = global_size or 4 * t_min
     rad = node_radius or 1.5e-3  # a fixed physical region: the same "node" on every mesh
