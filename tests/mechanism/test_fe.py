@@ -255,3 +255,24 @@ def test_a_mechanism_without_hinges_needs_the_mesh_sizes(tmp_path):
         fe_mod.mechanism_fe(arm, {})
     m = mesh_mechanism(arm, arm.resolve({}), hinge_size=1e-3, global_size=1e-3)
     assert m.triangles.shape[0] == 3 and m.triangles.shape[1] > 10
+
+
+@needs_fe
+@pytest.mark.parametrize("plane", ["stress", "strain"])
+def test_von_mises_of_a_uniform_strain(plane):
+    """u = (e x, 0): plane strain has sigma = (E/((1 + nu)(1 - 2 nu))) e (1 - nu, nu, nu), so
+    von Mises E e/(1 + nu) (sigma_zz = nu (sigma_xx + sigma_yy) included); plane stress has
+    sigma = E e/(1 - nu^2) (1, nu, 0), von Mises E e sqrt(1 - nu + nu^2)/(1 - nu^2)."""
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri
+
+    from fts_tool.mechanism.fe.measure import _von_mises_field
+    from fts_tool.mechanism.fe.solve import materials
+
+    e = 1e-3
+    basis = Basis(MeshTri().refined(2), ElementVector(ElementTriP2()))
+    u = basis.project(lambda x: np.array([e * x[0], 0 * x[0]]))
+    lam, mu = materials(E, NU, plane)
+    vm, _ = _von_mises_field(basis, u, lam, mu, plane)
+    expected = E * e / (1 + NU) if plane == "strain" else \
+        E * e * np.sqrt(1 - NU + NU**2) / (1 - NU**2)
+    assert vm == pytest.approx(np.full(vm.shape, expected), rel=1e-9)

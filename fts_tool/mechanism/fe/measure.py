@@ -268,7 +268,8 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
 def _von_mises_field(basis: Any, u: NDArray, lam: float, mu: float, plane: str
                      ) -> tuple[NDArray, NDArray]:
     """Von Mises stress at the quadrature points (n_elements, n_qp) and their positions
-    (2, n_elements, n_qp)."""
+    (2, n_elements, n_qp); sigma_zz is 0 in plane stress and lam (e_xx + e_yy) in plane
+    strain."""
     from skfem.helpers import grad
 
     du = basis.interpolate(u)
@@ -278,8 +279,9 @@ def _von_mises_field(basis: Any, u: NDArray, lam: float, mu: float, plane: str
     sxx = lam * (exx + eyy) + 2 * mu * exx
     syy = lam * (exx + eyy) + 2 * mu * eyy
     sxy = 2 * mu * exy
-    szz = 0.0 if plane == "stress" else lam * (exx + eyy) * 0 + (lam / (2 * (lam + mu))) * (
-        sxx + syy)
+    # plane stress: sigma_zz = 0. Plane strain (e_zz = 0, lam the 3D value, see materials):
+    # sigma_zz = lam (e_xx + e_yy), which equals nu (sigma_xx + sigma_yy)
+    szz = 0.0 if plane == "stress" else lam * (exx + eyy)
     vm = np.sqrt(0.5 * ((sxx - syy) ** 2 + (syy - szz) ** 2 + (szz - sxx) ** 2) + 3 * sxy**2)
     return np.asarray(vm), np.asarray(basis.mapping.F(basis.X))
 
