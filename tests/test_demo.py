@@ -44,3 +44,13 @@ def test_present_figures_keep_their_format():
     assert rows["phase margin"] == "50.0°"  # at an unknown frequency: no "at none Hz"
     assert dict(_rows(_summary()))["phase margin"] == "50.0° at 500 Hz"
     assert rows["−3 dB bandwidth PID / PID+FF"] == "900 / 1700 Hz"
+
+
+def test_eq19_is_defined_once():
+    """The demo's true plant is the reproduction's Eq. 19 (one definition of the paper's
+    identified parameters)."""
+    from fts_tool.workflows import demo
+    from fts_tool.workflows.reproduction import plant
+
+    assert demo.EQ19 is plant.EQ19
+    assert demo.EQ19 == {"gain": 1.1013e-6, "f0_hz": 3215.0, "zeta": 0.008, "tau_s": 1.5e-4}

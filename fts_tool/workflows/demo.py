@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 
 from ..progress import Progress
+from .reproduction.plant import EQ19, eq19_plant  # Eq. 19's parameters, defined there once
 
 __all__ = ["run_demo", "DEMO_STEPS", "EQ19", "DemoSummary"]
 
 DEMO_STEPS = ("optimize", "measure", "identify", "tune", "verify", "report")
-EQ19 = {"gain": 1.1013e-6, "f0_hz": 3215.0, "zeta": 0.008, "tau_s": 1.5e-4}
 REQUIREMENTS = {"gain_margin_min": 1.5, "phase_margin_min_deg": 50.0, "crossover_min_hz": 500.0,
                 "tracking_error_max_m": 0.3e-6}
 
@@ -75,14 +75,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
            timings: dict[str, float], progress: Progress | None = None) -> dict[str, Any]:
     """Steps 1-5 in memory; returns every artefact and result. Provenance names the files
     the artefacts will be written to, with the sha256 of their final text."""
-    from ..artefacts import (
-        Fts3Params,
-        Plant,
-        PlantModel,
-        dumps_artefact,
-        make_provenance,
-        with_provenance,
-    )
+    from ..artefacts import dumps_artefact, make_provenance, with_provenance
     from ..ident.identify import IdentifyOptions, identify
     from ..ident.measure import simulate_measurement
     from ..io import TimeSeries, csv_text
@@ -105,7 +98,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
     timings["optimize"] = time.perf_counter() - s
     s = mark("measure")
     fs = 50e3
-    out["true"] = Plant(model=PlantModel(structure="fts3", params=Fts3Params(**EQ19)))
+    out["true"] = eq19_plant()
     t, u = chirp(10, 5000, 2.0, fs, 1.0, tail_s=0.1)
     y, _ = simulate_measurement(plant_model(out["true"]), u, fs, noise=0.005,
                                 noise_relative=True, hysteresis=0.10, seed=0)
