@@ -133,6 +133,24 @@ def paper_loop():
     return plant_model(plant), lp, ctl.eq20_controller(plant, lp)
 
 
+def test_eq20_controller_says_its_specs_are_not_its_design(paper_loop):
+    """The Eq. 20 artefact carries the LP design's specs (check reads their sample rate and
+    delay) but was not designed from them: its warning says so, with the crossover that
+    python-control gives for Eq. 20 on Eq. 19 (~485 Hz, test_eq20_margins_on_eq19; to the
+    Hz shown) against the specs' 500 Hz."""
+    _, lp, eq20 = paper_loop
+    assert eq20.specs == lp.specs
+    assert lp.specs.crossover_hz == 500.0
+    (warning,) = eq20.warnings
+    assert "not designed from these specs" in warning
+    import re
+
+    found = re.search(r"crosses at (\d+) Hz against their 500 Hz", warning)
+    assert found is not None, warning
+    wc = control.margin(EQ20_TF * EQ19_TF)[3]
+    assert float(found.group(1)) == pytest.approx(wc / (2 * math.pi), abs=1.0)
+
+
 @pytest.fixture(scope="module")
 def designs():
     return ctl._designs()

@@ -75,7 +75,9 @@ def eq20_controller(plant: Any, base: Any) -> Any:
     Controller
         A ``strategy="pid"`` controller artefact with the Eq. 20 feedback and gains
         (:func:`eq20_gains`), the DOB, the feedforward, their discrete blocks, and ``base``'s
-        specs copied unchanged; it has no ``predicted`` record.
+        specs copied unchanged (``check`` reads their sample rate, computation delay and
+        crossover); it has no ``predicted`` record. Its ``warnings`` say that the specs are
+        ``base``'s, which Eq. 20 was not designed from (it crosses below their crossover).
 
     Raises
     ------
@@ -110,7 +112,14 @@ def eq20_controller(plant: Any, base: Any) -> Any:
     return Controller(strategy="pid", plant_units=base.plant_units,
                       feedback=TransferFunctionData(num=c.num.tolist(), den=c.den.tolist()),
                       pid=PidGains(kp=kp, ki=ki, kd=kd, derivative_pole_rad_s=w),
-                      dob=dob.record, feedforward=ff.record, discrete=disc, specs=specs)
+                      dob=dob.record, feedforward=ff.record, discrete=disc, specs=specs,
+                      # the specs are kept for what check reads from them (sample rate, delay,
+                      # crossover hint), but they are not what this controller was made from
+                      warnings=[f"the paper's Eq. 20, not designed from these specs: they are "
+                                f"the base PID design's (its DOB and feedforward cut-offs, "
+                                f"sample rate and discretisation are reused); Eq. 20 crosses "
+                                f"at {m.crossover_hz:.0f} Hz against their "
+                                f"{specs.crossover_hz:g} Hz"])
 
 
 def sine_errors(c: Any, model: Any, qc: Any, frequency_hz: float, amplitude: float
