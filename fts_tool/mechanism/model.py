@@ -377,10 +377,10 @@ def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
         params = {k: _number(v, f"{where}: parameters.{k}")
                   for k, v in _table(d, "parameters", where).items()}
         nodes = {}
-        for k, v in _table(d, "nodes", where).items():
-            at = f"{where}: nodes.{k}"
+        for key, v in _table(d, "nodes", where).items():
+            at = f"{where}: nodes.{key}"
             x, y = _list(v, at, 2)
-            nodes[_node_id(k, at)] = (compile_expr(x, at), compile_expr(y, at))
+            nodes[_node_id(key, at)] = (compile_expr(x, at), compile_expr(y, at))
         elems = []
         for k, e in enumerate(_list(d["elements"], f"{where}: elements")):
             at = f"{where}: elements[{k}]"
@@ -398,9 +398,9 @@ def load_mechanism(path: str | os.PathLike[str]) -> Mechanism:
         inp = _table(d, "input", where)
         material = {k: _number(v, f"{where}: material.{k}")
                     for k, v in _table(d, "material", where).items()}
-        for k in ("E", "nu", "rho"):  # what assemble reads: a KeyError there otherwise
-            if k not in material:
-                raise InputError(f"missing key '{k}'", where=f"{where}: material")
+        for name in ("E", "nu", "rho"):  # what assemble reads: a KeyError there otherwise
+            if name not in material:
+                raise InputError(f"missing key '{name}'", where=f"{where}: material")
         mech = Mechanism(
             name=str(d.get("name", Path(path).stem)), parameters=params, nodes=nodes,
             elements=elems,

@@ -187,8 +187,8 @@ def mechanism_fe(mech: Any, values: dict[str, float], *, plane: str = "stress",
     The design is meshed (:func:`~fts_tool.mechanism.fe.mesh.mesh_mechanism`), the end faces at
     the grounded nodes are clamped, and two static cases are solved: the unit PEA load (with
     its moment arm) on the input disc, giving k_in, A_r and, scaled so that the input moves by
-    `free_stroke_m`, the von Mises stresses; and a unit x force on the output disc, giving k_out. The
-    two lowest modes come from the consistent-mass eigenproblem.
+    `free_stroke_m`, the von Mises stresses; and a unit x force on the output disc, giving
+    k_out. The two lowest modes come from the consistent-mass eigenproblem.
 
     Parameters
     ----------
