@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 
 from ..progress import Progress
+from .reproduction.plant import EQ19, eq19_plant  # Eq. 19's parameters, defined there once
 
 __all__ = ["run_demo", "DEMO_STEPS", "EQ19", "DemoSummary"]
 
 DEMO_STEPS = ("optimize", "measure", "identify", "tune", "verify", "report")
-EQ19 = {"gain": 1.1013e-6, "f0_hz": 3215.0, "zeta": 0.008, "tau_s": 1.5e-4}
 REQUIREMENTS = {"gain_margin_min": 1.5, "phase_margin_min_deg": 50.0, "crossover_min_hz": 500.0,
                 "tracking_error_max_m": 0.3e-6}
 
@@ -75,14 +75,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
            timings: dict[str, float], progress: Progress | None = None) -> dict[str, Any]:
     """Steps 1-5 in memory; returns every artefact and result. Provenance names the files
     the artefacts will be written to, with the sha256 of their final text."""
-    from ..artefacts import (
-        Fts3Params,
-        Plant,
-        PlantModel,
-        dumps_artefact,
-        make_provenance,
-        with_provenance,
-    )
+    from ..artefacts import dumps_artefact, make_provenance, with_provenance
     from ..ident.identify import IdentifyOptions, identify
     from ..ident.measure import simulate_measurement
     from ..io import TimeSeries, csv_text
@@ -105,7 +98,7 @@ def _chain(root: Path, command: list[str] | None, step: Callable[[str], None],
     timings["optimize"] = time.perf_counter() - s
     s = mark("measure")
     fs = 50e3
-    out["true"] = Plant(model=PlantModel(structure="fts3", params=Fts3Params(**EQ19)))
+    out["true"] = eq19_plant()
     t, u = chirp(10, 5000, 2.0, fs, 1.0, tail_s=0.1)
     y, _ = simulate_measurement(plant_model(out["true"]), u, fs, noise=0.005,
                                 noise_relative=True, hysteresis=0.10, seed=0)
@@ -274,8 +267,28 @@ def run_demo(out: str | os.PathLike[str], *, command: list[str] | None = None,
     return summary
 
 
+NONE = "none"  # a missing figure, as report.html shows one (infinite or not measurable)
+
+
+def _fig(v: float | None, spec: str) -> str:
+    """``v`` formatted with ``spec``, or :data:`NONE` for None or a non-finite value."""
+    return NONE if v is None or not np.isfinite(v) else format(v, spec)
+
+
+def _figs(values: list[tuple[float | None, str]], unit: str) -> str:
+    """Figures joined by " / " with their common unit (dropped when every one is missing)."""
+    parts = [_fig(v, spec) for v, spec in values]
+    return " / ".join(parts) + (f" {unit}" if any(x != NONE for x in parts) else "")
+
+
 def _rows(s: DemoSummary) -> list[tuple[str, str]]:
-    """The chain's figures, (quantity, value) in display units (report.md, report.html)."""
+    """The chain's figures, (quantity, value) in display units (report.md, report.html); an
+    optional figure that is None (or NaN) reads ``none``."""
+    gm = NONE if s.gain_margin is None else \
+        f"{s.gain_margin:.2f} ({_figs([(s.gain_margin_db, '.1f')], 'dB')})"
+    pm = _fig(s.phase_margin_deg, ".1f")
+    if pm != NONE:
+        pm += "°" + ("" if s.phase_margin_hz is None else f" at {s.phase_margin_hz:.0f} Hz")
     return [
         ("mechanism stroke", f"{s.stroke_um:.2f} µm"),
         ("mechanism f1", f"{s.f1_hz:.0f} Hz"),
@@ -284,13 +297,14 @@ def _rows(s: DemoSummary) -> list[tuple[str, str]]:
          f" / {s.identified_gain_um_per_v:.4f} µm/V"),
         ("PID ρ1 / ρ2 / ρ3", f"{s.kp_v_per_um:.3f} V/µm / {s.ki_v_per_um_s:.0f} V/(µm·s) "
          f"/ {s.kd_v_s_per_um:.3e} V·s/µm"),
-        ("gain margin", f"{s.gain_margin:.2f} ({s.gain_margin_db:.1f} dB)"),
-        ("phase margin", f"{s.phase_margin_deg:.1f}° at {s.phase_margin_hz:.0f} Hz"),
-        ("gain crossover (lowest)", f"{s.crossover_hz:.0f} Hz"),
-        ("−3 dB bandwidth PID / PID+FF", f"{s.bandwidth_pid_hz:.0f} / "
-         f"{s.bandwidth_full_hz:.0f} Hz"),
+        ("gain margin", gm),
+        ("phase margin", pm),
+        ("gain crossover (lowest)", _figs([(s.crossover_hz, ".0f")], "Hz")),
+        ("−3 dB bandwidth PID / PID+FF",
+         _figs([(s.bandwidth_pid_hz, ".0f"), (s.bandwidth_full_hz, ".0f")], "Hz")),
         ("100 Hz, 5 µm tracking, max error PID / +FF / +FF+DOB",
-         f"{s.error_pid_um:.3f} / {s.error_pid_ff_um:.3f} / {s.error_pid_ff_dob_um:.3f} µm"),
+         _figs([(s.error_pid_um, ".3f"), (s.error_pid_ff_um, ".3f"),
+                (s.error_pid_ff_dob_um, ".3f")], "µm")),
     ]
 
 
@@ -300,8 +314,8 @@ def markdown(s: DemoSummary, report: Any) -> str:
     Parameters
     ----------
     s : DemoSummary
-        The chain's figures; every optional figure (margins, crossovers, bandwidths) must be
-        set, since each is formatted as a number.
+        The chain's figures; an optional figure (margins, crossovers, bandwidths) that is None
+        reads ``none`` (infinite or not measurable, as in ``report.html``).
     report : Report
         The verification report artefact of the ``check`` step; its ``checks`` become the
         second table (name, value, limit with unit, pass/FAIL).
@@ -310,7 +324,8 @@ def markdown(s: DemoSummary, report: Any) -> str:
     -------
     str
         Markdown: the PASSED/FAILED verdict with the total time, the table of figures in
-        display units (µm, Hz, N/µm, V/µm), the checks table, the list of artefacts, the plot
+        display units (µm, Hz, N/µm, V/µm; ``none`` for a missing figure, with a note
+        under the table), the checks table, the list of artefacts, the plot
         images (``convergence.png``, ``mode.png``, ``bode.png``, ``nyquist.png``,
         ``verify/tracking_pid_ff_dob_sine.png``, as relative links) and any warnings.
     """
@@ -319,6 +334,7 @@ def markdown(s: DemoSummary, report: Any) -> str:
              f"Verification: **{'PASSED' if s.passed else 'FAILED'}** "
              f"({s.seconds:.1f} s in all).", "", "| quantity | value |", "|---|---|"]
     lines += [f"| {a} | {b} |" for a, b in rows]
+    lines += ["", f"{NONE} = infinite (e.g. no phase crossing) or not measurable."]
     lines += ["", "| check | value | limit | result |", "|---|---|---|---|"]
     lines += [f"| {c.name} | {c.value} | {c.limit} {c.unit} | {'pass' if c.passed else 'FAIL'} |"
               for c in report.checks]

@@ -154,3 +154,64 @@ def test_batch_equals_single(tmp_path):
     for k, t in enumerate(ts):
         (u1,) = m.assemble({"t": t}).solve({(3, 0): 1.0})
         assert ub[k] == pytest.approx(u1[0], rel=1e-12)
+
+
+LEAF = ("[parameters]\nL = 4.6e-3\nt = 0.4e-3\nb = 1e-2\n[nodes]\n1 = ['0', '0']\n"
+        "2 = ['0', 'L']\n" + beam(1, 2) + "[ground]\nnodes = [1]\n[input]\nnode = 2\n"
+        "[output]\nnode = 2\n")
+
+
+@pytest.mark.parametrize("old, new, field, found", [
+    ("b = 1e-2", "b = 'abc'", "parameters.b", "expected a finite number, found 'abc'"),
+    ("thickness = 't'", "thickness = 'tt'", r"elements\[0\]\.thickness", r"\['tt'\]"),
+    ("[input]\nnode = 2", "[input]\nnode = 2\nmoment_arm = 'arm'", "input.moment_arm",
+     r"\['arm'\]"),
+    ("[output]", "[masses]\n2 = 'm_tool'\n[output]", "masses.2", r"\['m_tool'\]"),
+    ("2 = ['0', 'L']", "two = ['0', 'L']", "nodes.two", "expected an integer node id"),
+    ("2 = ['0', 'L']", "2 = ['0']", "nodes.2", "expected a list of 2 items"),
+    ("nodes = [1, 2]", "nodes = [1, 'x']", r"elements\[0\]\.nodes", "integer node id"),
+    ("nodes = [1]\n[input]", "nodes = 1\n[input]", "ground.nodes", "expected a list"),
+    ("b = 1e-2\n", "", "parameters", "missing key 'b'"),
+])
+def test_load_checks_every_field(tmp_path, old, new, field, found):
+    """Every bad value is an InputError at load time naming the file and the field: a
+    non-numeric parameter was a bare ValueError, and unknown names in element sizes, masses
+    and the moment arm surfaced only when the mechanism was first assembled."""
+    assert old in LEAF
+    with pytest.raises(InputError, match=rf"m\.toml: {field}: .*{found}"):
+        mech_from(tmp_path, LEAF.replace(old, new, 1))
+
+
+@pytest.mark.parametrize("old, new, field", [
+    (f"E = {E}\n", "", "material: missing key 'E'"),
+    (f"E = {E}", "E = 'steel'", "material.E: expected a finite number, found 'steel'"),
+])
+def test_load_checks_the_material(tmp_path, old, new, field):
+    """The material is read at assembly: a missing E was a raw KeyError there."""
+    p = tmp_path / "m.toml"
+    text = (f"name = 'check'\n[material]\nE = {E}\nnu = {NU}\nrho = {RHO}\n" + LEAF)
+    p.write_text(text.replace(old, new, 1))
+    with pytest.raises(InputError, match=rf"m\.toml: {field}"):
+        load_mechanism(p)
+
+
+def test_hinge_correction_is_a_flag_per_design(tmp_path):
+    """A grounded hinge under a unit tip moment rotates by c_tt: the analytical value for a
+    design with hinge_correction = 0 and c_tt / (0.9973 - 0.3693 r + 0.1490 r^2), r = t/R (the
+    FE calibration of shared/notes/mechanism-model.md Sec. 1.2), for one with 1, each in the
+    same batch (one non-zero value used to switch every design to the correction). A fraction
+    is refused: the parameter is a flag, not a weight."""
+    R, t = 1.3e-3, 0.4e-3
+    body = (f"[parameters]\nR = {R}\nt = {t}\nb = {B}\nhinge_correction = 0.0\n[nodes]\n"
+            "1 = ['0', '0']\n2 = ['2*R', '0']\n[[elements]]\ntype = 'hinge'\nnodes = [1, 2]\n"
+            "radius = 'R'\nthickness = 't'\n[ground]\nnodes = [1]\n[input]\nnode = 2\n"
+            "[output]\nnode = 2\n")
+    m = mech_from(tmp_path, body, timoshenko=True)
+    ctt = hinge_compliance(R, t, B, E, NU)[2, 2]
+    r = t / R
+    factor = 1 / (0.9973 - 0.3693 * r + 0.1490 * r**2)
+    (u,) = m.assemble({"hinge_correction": np.array([0.0, 1.0, 0.0])}).solve({(2, 2): 1.0})
+    theta = u[:, m.dof(2, 2)]
+    assert theta == pytest.approx([ctt, ctt * factor, ctt], rel=1e-9)
+    with pytest.raises(InputError, match="hinge_correction: expected 0 .* or 1 .*found 0.5"):
+        m.assemble({"hinge_correction": np.array([0.0, 0.5])})
