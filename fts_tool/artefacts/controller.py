@@ -51,10 +51,12 @@ __all__ = [
 class PidGains(Frozen):
     """C(s) = kp + ki/s + kd * W s/(s + W), W = derivative_pole_rad_s (FTS paper Eq. 9)."""
 
-    kp: float
-    ki: float
-    kd: float
-    derivative_pole_rad_s: float = Field(gt=0, json_schema_extra=unit("rad/s"))
+    kp: float = Field(description="proportional gain, plant input per plant output unit "
+                      "(e.g. V/m); negative for a plant of negative low-frequency gain")
+    ki: float = Field(description="integral gain, plant input per plant output unit per s")
+    kd: float = Field(description="derivative gain, plant input per plant output unit times s")
+    derivative_pole_rad_s: float = Field(gt=0, description="W, the derivative's filter pole",
+                                         json_schema_extra=unit("rad/s"))
 
 
 class DobRobustness(Frozen):
@@ -138,16 +140,31 @@ class Predicted(Frozen):
     phase margin is measured; ``phase_crossover_hz`` where the reported gain margin is.
     """
 
-    gain_margin: float | None = None
-    gain_margin_db: float | None = Field(None, json_schema_extra=unit("dB"))
-    phase_margin_deg: float | None = Field(None, json_schema_extra=unit("deg"))
-    crossover_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
-    phase_margin_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
-    phase_crossover_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
-    delay_margin_s: float | None = Field(None, json_schema_extra=unit("s"))
-    bandwidth_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
-    bandwidth_with_ff_hz: float | None = Field(None, json_schema_extra=unit("Hz"))
-    peak_sensitivity: float | None = None
+    gain_margin: float | None = Field(None, description="gain margin of the feedback loop "
+                                      "L = C P (sampled when designed sampled), absolute")
+    gain_margin_db: float | None = Field(None, description="the same gain margin in dB",
+                                         json_schema_extra=unit("dB"))
+    phase_margin_deg: float | None = Field(None, description="phase margin of L (MATLAB's "
+                                           "sign: negative when unstable)",
+                                           json_schema_extra=unit("deg"))
+    crossover_hz: float | None = Field(None, description="lowest gain crossover of L",
+                                       json_schema_extra=unit("Hz"))
+    phase_margin_hz: float | None = Field(None, description="the gain crossover the phase "
+                                          "margin is taken at", json_schema_extra=unit("Hz"))
+    phase_crossover_hz: float | None = Field(None, description="the phase crossover the gain "
+                                             "margin is taken at",
+                                             json_schema_extra=unit("Hz"))
+    delay_margin_s: float | None = Field(None, description="smallest extra delay that "
+                                         "destabilises L", json_schema_extra=unit("s"))
+    bandwidth_hz: float | None = Field(None, description="-3 dB bandwidth of the feedback "
+                                       "loop alone, L/(1 + L) (the report's metrics."
+                                       "bandwidth_hz is the full configuration's, e.g. with "
+                                       "the feedforward)", json_schema_extra=unit("Hz"))
+    bandwidth_with_ff_hz: float | None = Field(None, description="-3 dB bandwidth of r -> y "
+                                               "with the feedforward, (L + F P)/(1 + L)",
+                                               json_schema_extra=unit("Hz"))
+    peak_sensitivity: float | None = Field(None, description="max |1/(1 + L)| on the check "
+                                           "grid, absolute")
     closed_loop_stable: bool | None = None
     closed_loop_damping: float | None = Field(
         None, description="damping ratio of the dominant closed-loop pole pair of the "
@@ -485,7 +502,10 @@ class Controller(Artefact):
     strategy: Literal["custom", "pid", "iff"] = "custom"
     plant_units: SignalUnits | None = None
     feedback: TransferFunctionData
-    pid: PidGains | None = None
+    pid: PidGains | None = Field(None, description="the gains when C(s) is a plain PID; None "
+                                 "when filters (notches, a low-pass) or another basis shape "
+                                 "it: C(s) is then F(s) times the basis, with the gains in "
+                                 "structure.parameters and the filters in structure.filters")
     structure: StructureRecord | None = None
     design: DesignRecord | None = None
     dob: DobDesign | None = None
