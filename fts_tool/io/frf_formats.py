@@ -5,8 +5,9 @@
   real/imaginary parts (``re``/``im``, ``Real``/``Imag``, ``H_re``/``H_im``) or magnitude and
   phase (``mag_db``, ``Magnitude (dB)``, ``|H| [um/V]``, ``Phase (deg)``, ``phase_rad``); an
   optional coherence (``coherence``, ``Coh``) and standard deviation (``sigma``, ``std``).
-  The unit in a column's name is used: Hz, kHz or rad/s; dB or linear; deg or rad; a ratio
-  unit such as ``um/V`` on the magnitude (or the real and imaginary parts) gives H's units.
+  The unit in a column's name is used: Hz, mHz, kHz, MHz (the prefix's case matters) or
+  rad/s; dB or linear; deg or rad; a ratio unit such as ``um/V`` on the magnitude (or the real
+  and imaginary parts) gives H's units.
   A name without a unit is read by convention (frequency in Hz, ``w``/``omega`` in rad/s,
   ``mag_db``/``phase_deg`` as named) where its values allow only one reading (a negative
   magnitude is in dB, one without 'dB' in its name and no negative value linear; a phase
@@ -138,6 +139,9 @@ class FrfLayout:
     names: tuple[str, ...]
 
 
+_HZ_PREFIXES = {"": 1.0, "m": 1e-3, "k": 1e3, "K": 1e3, "M": 1e6}
+
+
 def _freq_scale(base: str, unit: str | None, name: str, where: str) -> float | None:
     if _OMEGA.match(base):
         if unit not in (None, "rad/s", "rad/sec"):
@@ -148,13 +152,15 @@ def _freq_scale(base: str, unit: str | None, name: str, where: str) -> float | N
         return None
     if unit is None:
         return 1.0
-    u = unit.replace(" ", "").lower()
-    if u in ("rad/s", "rad/sec", "rad_s", "rads"):
+    u = unit.replace(" ", "")
+    if u.lower() in ("rad/s", "rad/sec", "rad_s", "rads"):
         return 1 / (2 * math.pi)
-    if u in ("hz", "khz", "mhz"):
-        return {"hz": 1.0, "khz": 1e3, "mhz": 1e6}[u]
-    raise InputError(f"column {name!r}: expected a frequency unit (Hz, kHz or rad/s), found "
-                     f"{unit!r}", where=where)
+    # 'Hz' in any case, but the prefix keeps its case: m is milli and M mega (lowercasing the
+    # whole unit read 'mHz' as MHz, 1e9 too large); k and K are both kilo
+    if u[-2:].lower() == "hz" and u[:-2] in _HZ_PREFIXES:
+        return _HZ_PREFIXES[u[:-2]]
+    raise InputError(f"column {name!r}: expected a frequency unit (Hz, mHz, kHz, MHz or "
+                     f"rad/s), found {unit!r}", where=where)
 
 
 def _ratio(unit: str | None) -> tuple[str, str] | None:
@@ -229,8 +235,8 @@ def frf_layout(names: list[str], where: str) -> FrfLayout:
     ------
     InputError
         No frequency column, or no response columns beside it (naming what was found); a
-        frequency column whose unit is not Hz, kHz, MHz or rad/s (a ``w``/``omega`` column
-        not in rad/s); a magnitude/phase layout whose phase column names a unit other than
+        frequency column whose unit is not Hz, mHz, kHz, MHz or rad/s (a ``w``/``omega``
+        column not in rad/s); a magnitude/phase layout whose phase column names a unit other than
         deg or rad.
     """
     freq, scale = None, None
