@@ -426,17 +426,18 @@ def frf_from_arrays(arrays: dict[str, Any], where: str) -> tuple[
     -------
     tuple or None
         ``(freq_hz, h, coherence, notes)``: frequencies in Hz, shape (n,); H as complex, in the
-        file's units, frequency first: (n,), (n, outputs, inputs) (MATLAB's (outputs, inputs, n)
-        moved), or (n, m) for a 2-D array with an axis of length n that does not squeeze to
-        (n,); the ``coherence`` array in the same layout (float), or None; notes on conversions.
-        None when no frequency array is present.
+        file's units, frequency first: (n,) or (n, outputs, inputs) (MATLAB's (outputs, inputs,
+        n) moved; a single row or column squeezed to (n,)); the ``coherence`` array in the
+        same layout and shape (float), or None; notes on conversions. None when no frequency
+        array is present.
 
     Raises
     ------
     InputError
         The response array is not numeric (e.g. strings, booleans, objects); no response
         array is found beside the frequency array; the response or coherence has no axis with
-        one value per frequency.
+        one value per frequency, or is 2-D with several channels (outputs or inputs: not
+        said); the coherence's shape is not the response's.
     """
     notes: list[str] = []
     fa = _array(arrays, _F_ARRAYS)
@@ -451,30 +452,40 @@ def frf_from_arrays(arrays: dict[str, Any], where: str) -> tuple[
         notes.append(f"frequencies of array {fa[0]!r} converted from rad/s to Hz")
     n = f.size
     ha = _array(arrays, _H_ARRAYS)
+    hname = "re/im"
     if ha is not None:
+        hname = ha[0]
         h = np.asarray(ha[1])
         if h.dtype.kind not in "fc" and h.dtype.kind not in "iu":
             raise InputError(f"array {ha[0]!r}: expected numbers, found {h.dtype}", where=where)
     elif "re" in arrays and "im" in arrays:
         h = np.asarray(arrays["re"], float) + 1j * np.asarray(arrays["im"], float)
     elif "mag_db" in arrays and "phase_deg" in arrays:
+        hname = "mag_db/phase_deg"
         h = 10 ** (np.asarray(arrays["mag_db"], float) / 20) * np.exp(
             1j * np.radians(np.asarray(arrays["phase_deg"], float)))
     elif "mag" in arrays and "phase_rad" in arrays:
+        hname = "mag/phase_rad"
         h = np.asarray(arrays["mag"], float) * np.exp(1j * np.asarray(arrays["phase_rad"],
                                                                         float))
     else:
         raise InputError(f"expected the response beside the frequency array {fa[0]!r}: a "
                          "complex array 'H' (or 'frf', 'G'), 're' and 'im', or 'mag_db' and "
                          f"'phase_deg'; arrays found: {', '.join(sorted(arrays))}", where=where)
-    h = _frequency_first(np.asarray(h, complex), n, where)
+    h = _frequency_first(np.asarray(h, complex), n, hname, where)
     coh = arrays.get("coherence")
-    c = None if coh is None else _frequency_first(np.asarray(coh, float), n, where).real
+    c = None if coh is None else _frequency_first(np.asarray(coh, float), n, "coherence",
+                                                  where).real
+    if c is not None and c.shape != h.shape:
+        # a coherence per line beside a matrix (or the reverse) cannot be matched to channels
+        raise InputError(f"array 'coherence': expected the shape of the response {h.shape} "
+                         f"(frequency first), found {c.shape}", where=where)
     return f, h, c, notes
 
 
-def _frequency_first(a: NDArray[Any], n: int, where: str) -> NDArray[Any]:
-    """(n,) or (n, outputs, inputs), from (n,), (n, o, i), (o, i, n) or a 2-D single row."""
+def _frequency_first(a: NDArray[Any], n: int, name: str, where: str) -> NDArray[Any]:
+    """(n,) or (n, outputs, inputs), from (n,), (n, o, i), (o, i, n) or a 2-D single row or
+    column."""
     a = np.squeeze(a) if a.ndim > 1 and a.size == n else a
     if a.ndim == 1 and a.size == n:
         return a
@@ -483,8 +494,15 @@ def _frequency_first(a: NDArray[Any], n: int, where: str) -> NDArray[Any]:
     if a.ndim == 3 and a.shape[2] == n:
         return np.moveaxis(a, 2, 0)
     if a.ndim == 2 and n in a.shape:
-        return a if a.shape[0] == n else a.T
-    raise InputError(f"expected the response with one value per frequency ({n}), as (n,), "
+        # several channels, but not whether they are outputs or inputs: the readers took
+        # (n, m) on to an IndexError; ask for the 3-D layout that says it
+        m = a.shape[1] if a.shape[0] == n else a.shape[0]
+        raise InputError(f"array {name!r}: expected (n,), (n, outputs, inputs) or (outputs, "
+                         f"inputs, n), found the 2-D shape {a.shape}, which does not say "
+                         f"whether its {m} channels are outputs or inputs; save it as "
+                         f"({n}, {m}, 1) for {m} outputs of one input or ({n}, 1, {m}) for "
+                         f"one output of {m} inputs", where=where)
+    raise InputError(f"array {name!r}: expected one value per frequency ({n}), as (n,), "
                      f"(n, outputs, inputs) or (outputs, inputs, n), found shape {a.shape}",
                      where=where)
 

@@ -708,7 +708,10 @@ def read_frf_arrays(path: str | os.PathLike[str], *, input_unit: str | None = No
     Raises
     ------
     InputError
-        Frequencies that are not increasing and positive, or responses out of range.
+        Frequencies that are not increasing and positive, or responses out of range; a
+        response not laid out as above (a 2-D one with several channels included) or a
+        coherence of another shape (raised by
+        :func:`~fts_tool.io.frf_formats.frf_from_arrays`).
     """
     src = _Source(path)
     assert src.arrays is not None

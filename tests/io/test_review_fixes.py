@@ -29,3 +29,41 @@ def test_a_millihertz_column_is_read_in_hz(tmp_path):
 def test_an_unknown_frequency_unit_lists_the_known_ones():
     with pytest.raises(InputError, match=r"'f \(GHz\)'.*mHz.*MHz"):
         frf_layout(["f (GHz)", "re", "im"], "x")
+
+
+def test_a_2d_frf_array_is_refused_with_the_layouts_it_could_be(tmp_path):
+    """H of shape (n, 2) does not say whether its columns are outputs or inputs: an
+    InputError naming the array and the 3-D layouts (read_frf_arrays raised IndexError)."""
+    from fts_tool.io.readers import read_frf_arrays
+
+    p = tmp_path / "two.npz"
+    np.savez(p, freq_hz=np.arange(1.0, 51.0), H=np.ones((50, 2), complex))
+    with pytest.raises(InputError) as e:
+        read_frf_arrays(p)
+    msg = str(e.value)
+    assert "\n" not in msg and "'H'" in msg and "(50, 2)" in msg
+    assert "(n, outputs, inputs)" in msg and "(50, 2, 1)" in msg and "(50, 1, 2)" in msg
+
+
+def test_frf_arrays_in_the_documented_layouts_still_read(tmp_path):
+    from fts_tool.io.readers import FrfMatrix, FrfTable, read_frf_arrays
+
+    f = np.arange(1.0, 51.0)
+    one = tmp_path / "one.npz"
+    np.savez(one, freq_hz=f, H=np.full((50, 1), 2.0 + 0j))  # MATLAB's column vector
+    t = read_frf_arrays(one)
+    assert isinstance(t, FrfTable) and t.h.shape == (50,)
+    mat = tmp_path / "mat.npz"
+    np.savez(mat, freq_hz=f, H=np.ones((2, 3, 50), complex))  # frd layout (o, i, n)
+    m = read_frf_arrays(mat)
+    assert isinstance(m, FrfMatrix) and m.h.shape == (50, 2, 3)
+
+
+def test_a_coherence_of_another_shape_than_the_response_is_refused(tmp_path):
+    from fts_tool.io.readers import read_frf_arrays
+
+    p = tmp_path / "coh.npz"
+    np.savez(p, freq_hz=np.arange(1.0, 51.0), H=np.ones((50, 2, 2), complex),
+             coherence=np.ones(50))
+    with pytest.raises(InputError, match=r"'coherence'.*\(50, 2, 2\).*\(50,\)"):
+        read_frf_arrays(p)
