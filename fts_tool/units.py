@@ -7,6 +7,7 @@ once, when a value enters or leaves the tool.
 from __future__ import annotations
 
 import math
+import re
 from typing import TYPE_CHECKING, overload
 
 from .errors import InputError
@@ -195,12 +196,15 @@ def from_si(value: float, unit: str) -> float:
     return value / UNITS[parse_unit(unit)][1]
 
 
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
 def parse_quantity(text: str, *, default_unit: str, where: str = "value") -> float:
     """Parse "0.01mm", "5 um" or "3.2" (in ``default_unit``) into an SI float.
 
-    The unit is the trailing run of characters after the last digit or ``.``, so a unit
-    that ends in a digit ("m/s^2", "m/s2") cannot be written after the number; a bare number
-    is read in ``default_unit``.
+    The number is the leading decimal (sign, digits, ``.``, an exponent such as ``e-3``); the
+    rest, blanks stripped, is the unit (which may end in a digit: "3 m/s2"); a bare number is
+    read in ``default_unit``.
 
     Parameters
     ----------
@@ -220,20 +224,19 @@ def parse_quantity(text: str, *, default_unit: str, where: str = "value") -> flo
     Raises
     ------
     InputError
-        The text before the unit is not a number, or the unit is unknown or of another
-        dimension than ``default_unit``.
+        The text does not start with a number, or what follows it is not a known unit of
+        the dimension of ``default_unit``.
     """
+    # the number is read from the front (a decimal, optionally with an exponent), so that a
+    # unit may end in a digit ("m/s^2", "m/s2"; reading the unit from the back took its
+    # final digit for the number's)
     s = text.strip()
-    i = len(s)
-    while i > 0 and not (s[i - 1].isdigit() or s[i - 1] == "."):
-        i -= 1
-    number, unit = s[:i].strip(), s[i:].strip() or default_unit
-    try:
-        value = float(number)
-    except ValueError:
+    m = _NUMBER.match(s)
+    if m is None:
         raise InputError(f"expected a number with an optional unit, found {text!r}",
-                         where=where) from None
-    return to_si(value, parse_unit(unit, where=where, like=default_unit))
+                         where=where)
+    unit = s[m.end():].strip() or default_unit
+    return to_si(float(m.group()), parse_unit(unit, where=where, like=default_unit))
 
 
 def parse_level(text: str, *, where: str = "value") -> tuple[float, bool]:

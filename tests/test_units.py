@@ -38,3 +38,24 @@ def test_counts_is_a_dimensionless_signal_unit_of_its_own():
     assert p.units.output == "counts"
     with pytest.raises(ValueError, match="not a length"):
         parse_unit("counts", like="m")
+
+
+@pytest.mark.parametrize(("text", "si"), [
+    ("3 m/s^2", 3.0), ("3 m/s2", 3.0), ("3m/s^2", 3.0), ("2.5 m/s²", 2.5), ("-1e-3 m/s2", -1e-3),
+    ("4", 4.0)])
+def test_quantity_with_a_unit_ending_in_a_digit(text, si):
+    """A unit whose spelling ends in a digit ('m/s^2', 'm/s2') after the number (the last
+    digit was taken as the number's end: 'expected a number')."""
+    assert parse_quantity(text, default_unit="m/s^2") == pytest.approx(si, rel=1e-15)
+
+
+@pytest.mark.parametrize(("text", "si"), [("5e-3mm", 5e-6), (".5 um", 5e-7), ("2. mm", 2e-3),
+                                         ("+7nm", 7e-9), ("1E2 um", 1e-4)])
+def test_quantity_number_forms(text, si):
+    assert parse_quantity(text, default_unit="m") == pytest.approx(si, rel=1e-15)
+
+
+@pytest.mark.parametrize("text", ["mm", "", "x3 mm", "3 4 mm", "1e mm"])
+def test_quantity_without_a_number_names_the_text(text):
+    with pytest.raises(InputError, match="feed"):
+        parse_quantity(text, default_unit="m", where="feed")
