@@ -48,17 +48,19 @@ def fit_quality(h: NDArray[np.complex128], model: NDArray[np.complex128]) -> Fit
     FitQuality
         ``nrmse`` = ||H - M|| / ||H|| (a fraction); ``max_mag_error_db``, the largest
         |20 log10 |M/H|| over the lines where it is finite (inf when it is finite nowhere);
-        ``max_phase_error_deg``, the largest |angle(M/H)| in degrees (within [0, 180]; NaN if
-        a line has H = 0).
+        ``max_phase_error_deg``, the largest |angle(M/H)| in degrees (within [0, 180]) over
+        the lines where M/H is finite (NaN when it is finite nowhere, e.g. H = 0 everywhere).
     """
     err = h - model
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = model / h
         mag = np.abs(20 * np.log10(np.abs(ratio)))
     mag = mag[np.isfinite(mag)]
+    # the phase error only where M/H is finite too (a line with H = 0 made it NaN)
+    phase = np.abs(np.degrees(np.angle(ratio[np.isfinite(ratio)])))
     return FitQuality(nrmse=float(np.linalg.norm(err) / np.linalg.norm(h)),
                       max_mag_error_db=float(np.max(mag)) if mag.size else float("inf"),
-                      max_phase_error_deg=float(np.max(np.abs(np.degrees(np.angle(ratio))))))
+                      max_phase_error_deg=float(np.max(phase)) if phase.size else float("nan"))
 
 
 def weighted_nrmse(h: NDArray[np.complex128], model: NDArray[np.complex128],
