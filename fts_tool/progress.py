@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 
+from .errors import InputError
+
 __all__ = ["Progress", "chunks"]
 
 Progress = Callable[[str, int, int], None]
@@ -22,16 +24,23 @@ def chunks(n: int, size: int) -> Iterator[slice]:
     Parameters
     ----------
     n : int
-        Number of items; no slice is yielded when ``n <= 0``.
+        Number of items; no slice is given when ``n <= 0``.
     size : int
-        Largest number of items per slice; must be >= 1 (with 0 the ``n`` slices are all
-        empty; a negative size gives negative stops, e.g. ``slice(0, -1)``).
+        Largest number of items per slice, at least 1.
 
-    Yields
-    ------
-    slice
+    Returns
+    -------
+    Iterator of slice
         ``slice(start, min(start + size, n))`` for ``start = 0, size, 2 size, ...``; the last
         one may be shorter.
+
+    Raises
+    ------
+    InputError
+        ``size`` is below 1 (raised at the call, not when iterating).
     """
-    for start in range(0, n, max(size, 1)):
-        yield slice(start, min(start + size, n))
+    # checked here, not in a generator, so that the error comes at the call; size 0 gave n
+    # empty slices and a negative size slices with negative stops, e.g. slice(0, -1)
+    if size < 1:
+        raise InputError(f"expected a chunk size (${{size}}) of at least 1, found {size}")
+    return (slice(start, min(start + size, n)) for start in range(0, n, size))

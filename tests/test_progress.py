@@ -101,3 +101,20 @@ def test_renderer_only_on_a_terminal_without_quiet(monkeypatch, quiet, json_out,
             bar("stage: status", 2, 2)
     if not drawn:
         assert stream.getvalue() == ""
+
+
+def test_chunks_cover_the_range_in_pieces_of_at_most_size():
+    from fts_tool.progress import chunks
+
+    assert list(chunks(5, 2)) == [slice(0, 2), slice(2, 4), slice(4, 5)]
+    assert list(chunks(0, 3)) == []
+
+
+@pytest.mark.parametrize("size", [0, -1])
+def test_chunks_refuse_a_size_below_one(size):
+    """size 0 gave n empty slices, a negative one slices such as slice(0, -1)."""
+    from fts_tool.errors import InputError
+    from fts_tool.progress import chunks
+
+    with pytest.raises(InputError, match=rf"size.*at least 1.*{size}"):
+        list(chunks(5, size))
