@@ -128,18 +128,28 @@ def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
     -------
     str
         The canonical unit name (a key of :data:`fts_tool.units.UNITS`): the name's unit when it
-        declares one, else ``given``, else ``default``. The name's unit, and the default, are not
-        checked for dimension here; a ``given`` unit must be a signal unit
-        (:data:`fts_tool.units.SIGNAL_UNITS`), or a time unit when ``default`` is ``"s"``.
+        declares one, else ``given``, else ``default`` (not checked for dimension). The name's
+        unit and a ``given`` one must be a signal unit (:data:`fts_tool.units.SIGNAL_UNITS`),
+        or a time unit when ``default`` is ``"s"``.
 
     Raises
     ------
     InputError
-        The name declares a unit and a different one is given (``"mm"`` for a ``y_um`` column;
+        The name declares a unit not of the admissible dimension (``t_mm`` for time, ``y_ms``
+        for a signal), or a different one from that given (``"mm"`` for a ``y_um`` column;
         compared by canonical spelling, so ``"µm"`` for ``y_um`` passes), or the given unit is
         unknown or not of the admissible dimension.
     """
+    like = "s" if default == "s" else SIGNAL_UNITS
     if ref.unit is not None:
+        # the name's unit must be of the column's kind too: a time column 't_mm' or an
+        # output 'y_ms' were taken as they said (a time in mm, an output in ms)
+        try:
+            parse_unit(ref.unit, like=like)
+        except InputError:
+            kind = "a time unit" if like == "s" else "a signal unit"
+            raise InputError(f"column {ref.name!r}: expected {kind}, found {ref.unit!r} in "
+                             "its name", where=where, hint="rename the column") from None
         if given is not None and parse_unit(given, where=where, like=SIGNAL_UNITS) != ref.unit:
             raise InputError(f"column {ref.name!r} declares the unit {ref.unit!r} but "
                              f"{given!r} was given", where=where,
@@ -153,4 +163,4 @@ def resolve_unit(ref: ColumnRef, given: str | None, default: str, where: str,
                          f"(${{{option}}})")
         return parse_unit(default)
     # a length, an angle or a force may each be a plant's output: only time must be time
-    return parse_unit(given, where=where, like="s" if default == "s" else SIGNAL_UNITS)
+    return parse_unit(given, where=where, like=like)

@@ -381,10 +381,7 @@ def read_timeseries(path: str | os.PathLike[str], *, time_col: str = "t",
     t_ref = None
     if rate is None:
         t_ref = src.find(time_col, _TIME_HINT)
-        t_unit = resolve_unit(t_ref, None, "s", where, notes)
-        if si_unit(t_unit) != "s":
-            raise InputError(f"column {t_ref.name!r}: expected a time unit, found {t_unit!r}",
-                             where=where)
+        t_unit = resolve_unit(t_ref, None, "s", where, notes)  # refuses a non-time unit
         refs.append(t_ref)
     cols = src.load(refs)
     for c, r in zip(cols, refs, strict=True):
@@ -596,7 +593,7 @@ def _multi_from_columns(src: _Source, ins: list[str], outs: list[str], time_col:
     for c, r in zip(cols, refs, strict=True):
         _finite(c, r.name, where)
     if t_ref is not None:
-        t_unit = resolve_unit(t_ref, None, "s", where, notes)
+        t_unit = resolve_unit(t_ref, None, "s", where, notes)  # refuses a non-time unit
         rate = _fs_from_time(cols.pop() * to_si(1.0, t_unit), where, t_ref.name)
     assert rate is not None
     u = np.column_stack(cols[:len(ins)]) * to_si(1.0, uu)

@@ -67,3 +67,43 @@ def test_a_coherence_of_another_shape_than_the_response_is_refused(tmp_path):
              coherence=np.ones(50))
     with pytest.raises(InputError, match=r"'coherence'.*\(50, 2, 2\).*\(50,\)"):
         read_frf_arrays(p)
+
+
+def _record(path, header):
+    k = np.arange(200)
+    path.write_text(header + "\n" + "\n".join(
+        f"{i * 1e-3},{np.sin(i / 3)},{np.cos(i / 5)},{np.sin(i / 7)}" for i in k))
+    return path
+
+
+def test_a_multi_input_time_column_in_mm_is_refused(tmp_path):
+    """The several-inputs path took 't_mm' as a time in mm, scaled by 1e-3 (fs 1e6 Hz
+    instead of an error); the one-input path already refused it."""
+    from fts_tool.io.readers import read_measurement
+
+    p = _record(tmp_path / "m.csv", "t_mm,u1,u2,y")
+    with pytest.raises(InputError) as e:
+        read_measurement(p)
+    assert "'t_mm'" in str(e.value) and "time" in str(e.value) and "'mm'" in str(e.value)
+
+
+@pytest.mark.parametrize("header", ["t,u1,u2,y_ms", "t,u,y_ms,x"])
+def test_a_signal_column_whose_name_says_a_time_unit_is_refused(tmp_path, header):
+    """'y_ms' is no output in milliseconds: resolve_unit returned 'ms' as the output unit
+    (and 's' as the record's output SI unit)."""
+    from fts_tool.io.readers import read_measurement
+
+    p = _record(tmp_path / "m.csv", header)
+    with pytest.raises(InputError) as e:
+        read_measurement(p)
+    assert "'y_ms'" in str(e.value) and "'ms'" in str(e.value) and "signal unit" in str(e.value)
+
+
+def test_time_and_signal_units_from_the_names_still_apply(tmp_path):
+    from fts_tool.io.readers import read_measurement
+
+    p = _record(tmp_path / "m.csv", "t_ms,u1_mV,u2_mV,y_um")
+    ms = read_measurement(p)
+    assert ms.fs == pytest.approx(1e6, rel=1e-9)  # steps of 1e-3 ms
+    assert ms.input_unit == "V" and ms.output_unit == "m"
+    np.testing.assert_allclose(ms.y[0, :, 0], 1e-6 * np.sin(np.arange(200) / 7), rtol=1e-9)
