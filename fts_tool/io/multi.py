@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InputError
-from .columns import split_unit
+from .columns import find_column, split_unit
 
 __all__ = ["MultiSeries", "signal_columns", "numbered", "parse_channel"]
 
@@ -85,8 +85,9 @@ def signal_columns(names: list[str], asked: list[str] | None, letter: str, where
     names : list of str
         The header's column names.
     asked : list of str or None
-        Columns named explicitly by the caller; when non-empty they are returned as given,
-        without checking that they exist. None or empty: found from ``names``.
+        Columns named explicitly by the caller, each exactly or by its base name (``u2`` for
+        ``u2 [mV]``, as :func:`~fts_tool.io.columns.find_column`). None or empty: found from
+        ``names``.
     letter : str
         ``"u"`` for the inputs, ``"y"`` for the outputs.
     where : str
@@ -97,21 +98,26 @@ def signal_columns(names: list[str], asked: list[str] | None, letter: str, where
     Returns
     -------
     list of str
-        Full column names, in order: ``asked``; else the one column whose base name (unit
-        removed) is ``letter``; else the numbered ones (:func:`numbered`); else the single
-        column named ``letter`` followed by ``_`` or a blank and a word character.
+        Full column names, in order: those ``asked`` name; else the column ``letter`` or the
+        one whose base name (unit removed) is ``letter``; else the numbered ones
+        (:func:`numbered`); else the single column named ``letter`` followed by ``_`` or a
+        blank and a word character.
 
     Raises
     ------
     InputError
-        None found (listing the columns there are), including when several columns are named
-        ``<letter>_<something>``; the hint names the ``input_col``/``output_col`` parameter.
+        An asked column is missing or ambiguous; several columns have the base name
+        ``letter`` (and none is named exactly so); none found (listing the columns there
+        are), including when several columns are named ``<letter>_<something>``, the hint
+        naming the ``input_col``/``output_col`` parameter.
     """
+    # looked up like any column (exactly, or by the base name, refusing a missing or an
+    # ambiguous one): asked names were returned unchecked, and of several columns with the
+    # base name ``letter`` the last won silently
     if asked:
-        return asked
-    bases = {split_unit(n)[0]: n for n in names}
-    if letter in bases:
-        return [bases[letter]]
+        return [find_column(names, a, where).name for a in asked]
+    if letter in names or any(split_unit(n)[0] == letter for n in names):
+        return [find_column(names, letter, where).name]
     many = numbered(names, letter)
     if many:
         return many

@@ -107,3 +107,31 @@ def test_time_and_signal_units_from_the_names_still_apply(tmp_path):
     assert ms.fs == pytest.approx(1e6, rel=1e-9)  # steps of 1e-3 ms
     assert ms.input_unit == "V" and ms.output_unit == "m"
     np.testing.assert_allclose(ms.y[0, :, 0], 1e-6 * np.sin(np.arange(200) / 7), rtol=1e-9)
+
+
+def test_signal_columns_asked_are_looked_up():
+    """Asked columns were returned as given, unchecked: a missing one then met the
+    'several inputs' refusal instead of 'missing column'; a base name now gives the column."""
+    from fts_tool.io.multi import signal_columns
+
+    names = ["t", "u1 [mV]", "u2 [mV]", "y_um"]
+    assert signal_columns(names, ["u2", "y_um"], "u", "f", "input") == ["u2 [mV]", "y_um"]
+    with pytest.raises(InputError, match=r"missing column 'nope'.*u1 \[mV\]"):
+        signal_columns(names, ["nope"], "u", "f", "input")
+
+
+def test_a_missing_input_column_is_said_to_be_missing(tmp_path):
+    from fts_tool.io.readers import read_measurement
+
+    p = _record(tmp_path / "m.csv", "t,u1,u2,y")
+    with pytest.raises(InputError, match="missing column 'nope'"):
+        read_measurement(p, input_col="nope")
+
+
+def test_several_columns_with_the_base_name_u_are_ambiguous():
+    """'u_V' and 'u_mV' both have the base name 'u': the last one won silently."""
+    from fts_tool.io.multi import signal_columns
+
+    with pytest.raises(InputError, match=r"'u' is ambiguous: u_V, u_mV"):
+        signal_columns(["t", "u_V", "u_mV", "y"], None, "u", "f", "input")
+    assert signal_columns(["t", "u", "u_mV", "y"], None, "u", "f", "input") == ["u"]
