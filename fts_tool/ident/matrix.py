@@ -283,8 +283,8 @@ def matrix_lines(fm: FrfMatrix, fmin: float | None, fmax: float | None) -> Matri
     -------
     MatrixLines
         The lines in the band with ``h`` (and the coherence, when measured) as given, no noise
-        variance, method ``"measured-frf"``, the median line spacing as the resolution and one
-        average.
+        variance, method ``"measured-frf"``, the median line spacing as the resolution (None
+        with a single line) and one average.
 
     Raises
     ------
@@ -293,10 +293,14 @@ def matrix_lines(fm: FrfMatrix, fmin: float | None, fmax: float | None) -> Matri
     """
     keep = _band(fm.freq_hz, fmin, fmax)
     if not np.any(keep):
-        raise InputError(f"no line of the FRF lies in the band {fmin}-{fmax} Hz",
-                         where="${fmin}/${fmax}")
+        # an open side is said as such (it read "None-None Hz")
+        band = ("above 0 Hz" if fmax is None else f"up to {fmax:g} Hz") if fmin is None else \
+            (f"from {fmin:g} Hz" if fmax is None else f"{fmin:g}-{fmax:g} Hz")
+        raise InputError(f"no line of the FRF lies in the band {band}", where="${fmin}/${fmax}")
     f = fm.freq_hz[keep]
+    # one line has no spacing (the median of no difference was NaN, with a warning)
+    res = float(np.median(np.diff(f))) if f.size > 1 else None
     return MatrixLines(f, fm.h[keep], None, "measured-frf",
                        f"measured FRF matrix: {f.size} lines, {fm.h.shape[1]} outputs x "
-                       f"{fm.h.shape[2]} inputs", float(np.median(np.diff(f))), 1, [],
+                       f"{fm.h.shape[2]} inputs", res, 1, [],
                        None if fm.coherence is None else fm.coherence[keep])

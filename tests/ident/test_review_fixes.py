@@ -26,3 +26,31 @@ def test_fit_quality_phase_error_of_no_finite_line_is_nan():
         warnings.simplefilter("ignore", RuntimeWarning)  # 0/0 in the NRMSE
         q = fit_quality(np.zeros(3, complex), np.ones(3, complex))
     assert np.isnan(q.max_phase_error_deg) and q.max_mag_error_db == np.inf
+
+
+def _matrix(f):
+    from fts_tool.io.frf_formats import FrfMatrix
+
+    return FrfMatrix(np.asarray(f, float), np.ones((len(f), 2, 2), complex))
+
+
+def test_matrix_lines_with_one_line_has_no_resolution():
+    """The median spacing of a single line was the median of nothing: NaN and a warning."""
+    from fts_tool.ident.matrix import matrix_lines
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = matrix_lines(_matrix([1.0, 2.0, 3.0]), 1.5, 2.5)
+    assert m.freq_hz.tolist() == [2.0] and m.resolution_hz is None
+    assert matrix_lines(_matrix([1.0, 2.0, 4.0, 8.0]), None, None).resolution_hz == 2.0
+
+
+@pytest.mark.parametrize(("fmin", "fmax", "band"), [
+    (None, 0.5, "band up to 0.5 Hz"), (10.0, None, "band from 10 Hz"),
+    (5.0, 6.0, "band 5-6 Hz")])
+def test_matrix_lines_names_the_band_without_none(fmin, fmax, band):
+    from fts_tool.ident.matrix import matrix_lines
+
+    with pytest.raises(InputError) as e:
+        matrix_lines(_matrix([1.0, 2.0, 3.0]), fmin, fmax)
+    assert band in str(e.value) and "None" not in str(e.value)
