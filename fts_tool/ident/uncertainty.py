@@ -36,39 +36,49 @@ def partial_fractions(zeros: NDArray[np.complex128], poles: NDArray[np.complex12
     poles); None when two poles coincide (the residues are then not defined).
 
     The poles are taken as the upper-half-plane ones (sorted by magnitude), their conjugates
-    and the real ones (sorted); the lower-half-plane poles given are only counted, not read,
-    so the set must be conjugate-symmetric.
+    and the real ones (sorted); the lower-half-plane poles given must be those conjugates
+    (within 1e-9 of the largest pole's magnitude).
 
     Parameters
     ----------
     zeros : ndarray of complex
-        Zeros, rad/s; no more than there are poles.
+        Zeros, rad/s; no more than there are poles (else None is returned).
     poles : ndarray of complex
-        Poles, rad/s, conjugate-symmetric.
+        Poles, rad/s, conjugate-symmetric (else None is returned).
     k : float
         Gain of the zero-pole-gain form.
     proper : bool
-        Whether the model has a constant term: with as many zeros as poles, ``d = k``; ignored
-        (``d = 0``) when there are fewer zeros. It should be True exactly when the numbers of
-        zeros and poles are equal, or the constant is lost.
+        Whether the model has a constant term: with as many zeros as poles it must be True
+        (``d = k``; False would lose the constant, and None is returned); ignored (``d = 0``)
+        when there are fewer zeros.
 
     Returns
     -------
     PoleResidue or None
         ``poles`` in the basis order of :func:`~fts_tool.ident.vectfit.vf_basis`, coefficients
         ``c`` (Re and Im of each upper pole's residue, then each real pole's), constant ``d``
-        and ``proper = d != 0``; None when the poles are not conjugate-symmetric in number or
-        two of them coincide (relative distance below 1e-9).
+        and ``proper = d != 0``; None when the poles are not conjugate-symmetric or two of
+        them coincide (relative distance below 1e-9), when the zeros outnumber the poles, or
+        when they are as many and ``proper`` is False.
     """
+    if len(zeros) > len(poles) or (len(zeros) == len(poles) and not proper):
+        return None  # no pole-residue form, or one that would lose the constant term k
     up = poles[poles.imag > 0]
     up = up[np.argsort(np.abs(up))]
     re = np.sort(poles[poles.imag == 0].real) + 0j
     ordered = np.concatenate([up, np.conj(up), re])
     if ordered.size != poles.size:
         return None
+    tol = 1e-9 * max(np.max(np.abs(ordered)), 1e-300) if ordered.size else 0.0
+    if up.size:
+        # the lower poles are the upper ones' conjugates (they were only counted, so any
+        # set with as many lower as upper poles was taken for a symmetric one)
+        gap = np.abs(up[:, None] - np.conj(poles[poles.imag < 0])[None, :])
+        if np.max(np.min(gap, axis=1)) > tol or np.max(np.min(gap, axis=0)) > tol:
+            return None
     dist = np.abs(ordered[:, None] - ordered[None, :])
     dist[np.diag_indices(ordered.size)] = np.inf
-    if ordered.size > 1 and np.min(dist) < 1e-9 * max(np.max(np.abs(ordered)), 1e-300):
+    if ordered.size > 1 and np.min(dist) < tol:
         return None
     c: list[float] = []
     for a in np.concatenate([up, re]):

@@ -54,3 +54,38 @@ def test_matrix_lines_names_the_band_without_none(fmin, fmax, band):
     with pytest.raises(InputError) as e:
         matrix_lines(_matrix([1.0, 2.0, 3.0]), fmin, fmax)
     assert band in str(e.value) and "None" not in str(e.value)
+
+
+def test_partial_fractions_by_hand():
+    """2 (s + 3) / ((s + 1)(s + 2)) = 4 / (s + 1) - 2 / (s + 2); (s + 3)/(s + 1) = 1 + 2/(s + 1)."""
+    from fts_tool.ident.uncertainty import partial_fractions
+
+    pr = partial_fractions(np.array([-3.0 + 0j]), np.array([-1.0 + 0j, -2.0 + 0j]), 2.0, False)
+    assert pr is not None and pr.d == 0.0
+    np.testing.assert_allclose(pr.poles, [-2.0, -1.0])
+    np.testing.assert_allclose(pr.c, [-2.0, 4.0], rtol=1e-14)
+    pr = partial_fractions(np.array([-3.0 + 0j]), np.array([-1.0 + 0j]), 1.0, True)
+    assert pr is not None and pr.d == 1.0
+    np.testing.assert_allclose(pr.c, [2.0], rtol=1e-14)
+
+
+def test_partial_fractions_refuses_poles_that_are_not_conjugate_pairs():
+    """One upper and one lower pole that are not conjugates: the lower one was only counted,
+    and the model silently taken with -1-2j instead of -3-5j."""
+    from fts_tool.ident.uncertainty import partial_fractions
+
+    assert partial_fractions(np.array([], complex), np.array([-1 + 2j, -3 - 5j]), 1.0,
+                             False) is None
+    ok = partial_fractions(np.array([], complex), np.array([-1 - 2j, -1 + 2j]), 5.0, False)
+    # 5 / ((s + 1)^2 + 4): residue 5 / (4j) = -1.25j at -1 + 2j
+    assert ok is not None
+    np.testing.assert_allclose(ok.c, [0.0, -1.25], atol=1e-15)
+
+
+def test_partial_fractions_does_not_drop_the_constant():
+    """proper=False with as many zeros as poles lost the constant term k without a word."""
+    from fts_tool.ident.uncertainty import partial_fractions
+
+    z, p = np.array([-3.0 + 0j]), np.array([-1.0 + 0j])
+    assert partial_fractions(z, p, 1.0, False) is None
+    assert partial_fractions(np.array([-3.0, -4.0]) + 0j, p, 1.0, True) is None  # improper
