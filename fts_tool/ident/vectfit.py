@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InputError
 from .quality import fit_quality
 from .rational import RationalFit, eval_zpk, reflect
 
@@ -113,6 +114,25 @@ def block_realisation(poles: NDArray[np.complex128]
     return A, b
 
 
+def _check_orders(n_poles: int, n_zeros: int, poles_name: str = "n_poles", *,
+                  strict: bool = True) -> None:
+    """Refuse a model order vector fitting cannot give: n_zeros above n_poles (it had
+    silently become n_poles - 1 zeros); with ``strict`` also no pole or negative n_zeros
+    (fit_from_poles takes 0 poles when every pole was pruned, a constant)."""
+    if n_zeros > n_poles:
+        raise InputError(f"expected at most {n_poles} zeros (the number of poles), found "
+                         f"{n_zeros}", where="${n_zeros}")
+    if not strict:
+        return
+    if n_poles < 1:
+        # n_pairs is a library-only parameter: named bare (a ${...} token names a CLI one)
+        raise InputError(f"expected at least 1 pole, found {n_poles}",
+                         where="${n_poles}" if poles_name == "n_poles" else poles_name)
+    if n_zeros < 0:
+        raise InputError(f"expected 0 to {n_poles} zeros, found {n_zeros}",
+                         where="${n_zeros}")
+
+
 def start_poles(f: NDArray[np.float64], n_poles: int, spacing: str = "linear"
                 ) -> NDArray[np.complex128]:
     """Gustavsen's starting poles: pairs spread over the band with 1 % damping, and a real
@@ -124,16 +144,26 @@ def start_poles(f: NDArray[np.float64], n_poles: int, spacing: str = "linear"
         Frequency lines, Hz, increasing (only f[0] and f[-1] are used).
     n_poles : int
         Number of poles: ``n_poles // 2`` pairs, plus a real pole when odd.
-    spacing : str, optional
-        ``"linear"``: the pairs' frequencies from f[0] + 1 % of the band to f[-1]; any other
-        value: logarithmic, from 1.05 f[0] (or the linear start if higher) to f[-1] / 1.05.
+    spacing : {"linear", "log"}, optional
+        ``"linear"``: the pairs' frequencies from f[0] + 1 % of the band to f[-1]; ``"log"``:
+        logarithmic, from 1.05 f[0] (or the linear start if higher) to f[-1] / 1.05.
 
     Returns
     -------
     ndarray of complex, shape (n_poles,)
         Poles in rad/s, -0.01 w_k +/- j w_k: the upper ones, then their conjugates, then the
         real pole -2 pi sqrt(max(f[0], 1e-3 f[-1]) f[-1]) if any.
+
+    Raises
+    ------
+    InputError
+        ``spacing`` is neither ``"linear"`` nor ``"log"``.
     """
+    # any other value than "linear" was taken for logarithmic, a typo included
+    if spacing not in ("linear", "log"):
+        # a library-only parameter: named bare (a ${...} token names a CLI one)
+        raise InputError(f"expected the starting poles' spacing 'linear' or 'log', found "
+                         f"{spacing!r}", where="spacing")
     n_pairs = n_poles // 2
     lo, hi = f[0] + 0.01 * (f[-1] - f[0]), f[-1]
     grid = np.linspace(lo, hi, n_pairs) if spacing == "linear" else np.geomspace(
@@ -363,10 +393,16 @@ def fit_from_poles(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
     RationalFit
         Zeros, poles (rad/s), gain, polynomials, no delay, the quality of the zero-pole-gain
         form against ``h``, method ``"vector-fitting"``, and the pole-residue form.
+
+    Raises
+    ------
+    InputError
+        ``n_zeros`` above ``len(poles)``.
     """
     f = np.asarray(freq_hz, float)
     s = 2j * np.pi * f
     n_p = poles.size
+    _check_orders(n_p, n_zeros, strict=False)
     is_proper = n_zeros == n_p
     pr = residues(s, h, w / np.max(w), _sorted_poles(poles), is_proper,
                   max(n_p - 1 - n_zeros, 0))
@@ -405,6 +441,11 @@ def vector_fit_multi(freq_hz: NDArray[np.float64], H: NDArray[np.complex128],
     -------
     list of RationalFit
         One per column, all with the same poles.
+
+    Raises
+    ------
+    InputError
+        ``n_zeros`` above ``n_poles``.
     """
     f = np.asarray(freq_hz, float)
     s = 2j * np.pi * f
@@ -412,6 +453,7 @@ def vector_fit_multi(freq_hz: NDArray[np.float64], H: NDArray[np.complex128],
     W = np.ones(H.shape, float) if W is None else np.asarray(W, float).reshape(H.shape)
     W = W / np.linalg.norm(W * H, axis=0, keepdims=True)
     n_z = n_poles - 1 if n_zeros is None else n_zeros
+    _check_orders(n_poles, n_z, strict=False)
     poles = _sorted_poles(start_poles(f, n_poles) if poles0 is None else poles0)
     poles = _relocated_poles(s, H, W, poles, 1 if n_z == n_poles else 0, iterations)
     return [fit_from_poles(f, H[:, j], W[:, j], poles, n_z) for j in range(H.shape[1])]
@@ -441,11 +483,12 @@ def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
         Weight of the absolute error per line (1/sigma); None: ones. Normalised to a largest
         of 1.
     n_pairs : int, optional
-        Number of complex pole pairs, used when ``n_poles`` is None (2 ``n_pairs`` poles).
+        Number of complex pole pairs (at least 1), used when ``n_poles`` is None
+        (2 ``n_pairs`` poles).
     n_poles : int, optional
-        Number of poles; takes precedence over ``n_pairs``. With neither (or 0): 2.
+        Number of poles (at least 1); takes precedence over ``n_pairs``. With neither: 2.
     n_zeros : int, optional
-        Number of zeros, at most the number of poles; default from ``proper``, else
+        Number of zeros, from 0 to the number of poles; default from ``proper``, else
         ``n_poles - 1``.
     iterations : int, optional
         Most pole relocations.
@@ -454,9 +497,8 @@ def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
         term), False one fewer.
     relative : bool, optional
         Divide the weights by |H| (a relative error); |H| must then be non-zero on every line.
-    spacing : str, optional
-        Spacing of the starting poles, ``"linear"`` or logarithmic (any other value; see
-        :func:`start_poles`). Ignored with ``poles0``.
+    spacing : {"linear", "log"}, optional
+        Spacing of the starting poles (see :func:`start_poles`). Ignored with ``poles0``.
     poles0 : ndarray of complex, optional
         Starting poles, rad/s, conjugate-symmetric (a warm start).
 
@@ -466,13 +508,24 @@ def vector_fit(freq_hz: NDArray[np.float64], h: NDArray[np.complex128],
         Zeros, poles (rad/s; each relocation reflects unstable ones into the left
         half-plane), gain, polynomials, no delay, the quality of the zero-pole-gain form
         against ``h``, method ``"vector-fitting"``, and the pole-residue form.
+
+    Raises
+    ------
+    InputError
+        Fewer than 1 pole (``n_poles`` or ``n_pairs``), ``n_zeros`` below 0 or above the
+        number of poles, or an unknown ``spacing`` (without ``poles0``).
     """
     f = np.asarray(freq_hz, float)
     s = 2j * np.pi * f
-    n_p = 2 * n_pairs if n_poles is None and n_pairs is not None else int(n_poles or 2)
+    # 0 poles (n_poles or n_pairs) had silently become 2: only "neither given" means 2
+    if n_poles is None and n_pairs is not None:
+        n_p, poles_name = 2 * n_pairs, "n_pairs"
+    else:
+        n_p, poles_name = (2 if n_poles is None else int(n_poles)), "n_poles"
     if proper is not None and n_zeros is None:
         n_zeros = n_p if proper else n_p - 1
     n_z = n_p - 1 if n_zeros is None else n_zeros
+    _check_orders(n_p, n_z, poles_name)
     is_proper = n_z == n_p
     w = np.ones(f.size) if weights is None else np.asarray(weights, float)
     if relative:

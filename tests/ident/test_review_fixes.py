@@ -89,3 +89,61 @@ def test_partial_fractions_does_not_drop_the_constant():
     z, p = np.array([-3.0 + 0j]), np.array([-1.0 + 0j])
     assert partial_fractions(z, p, 1.0, False) is None
     assert partial_fractions(np.array([-3.0, -4.0]) + 0j, p, 1.0, True) is None  # improper
+
+
+_F = np.linspace(10.0, 1000.0, 100)
+
+
+def test_start_poles_spacings():
+    from fts_tool.ident.vectfit import start_poles
+
+    # log: from max(f0 + 1 % of the band, 1.05 f0) = 19.9 Hz to 1000 / 1.05 Hz
+    p = start_poles(_F, 4, "log")
+    np.testing.assert_allclose(p[:2].imag, 2 * np.pi * np.array([19.9, 1000 / 1.05]),
+                               rtol=1e-12)
+    np.testing.assert_allclose(p[:2].real, -0.01 * p[:2].imag, rtol=1e-12)
+    lin = start_poles(_F, 4)
+    np.testing.assert_allclose(lin[:2].imag, 2 * np.pi * np.array([19.9, 1000.0]), rtol=1e-12)
+
+
+def test_start_poles_refuse_an_unknown_spacing():
+    """A typo ('linaer') silently meant logarithmic."""
+    from fts_tool.ident.vectfit import start_poles
+
+    with pytest.raises(InputError, match=r"spacing.*'linear' or 'log'.*'linaer'"):
+        start_poles(_F, 4, "linaer")
+
+
+def _h():
+    s = 2j * np.pi * _F
+    w0 = 2 * np.pi * 600  # a mode at 600 Hz
+    return 1 / ((s / w0) ** 2 + 0.02 * s / w0 + 1)
+
+
+@pytest.mark.parametrize(("kw", "name"), [
+    (dict(n_poles=2, n_zeros=5), "n_zeros"), (dict(n_poles=2, n_zeros=-1), "n_zeros"),
+    (dict(n_poles=0), "n_poles"), (dict(n_poles=-2), "n_poles"), (dict(n_pairs=0), "n_pairs")])
+def test_vector_fit_refuses_orders_it_cannot_fit(kw, name):
+    """n_zeros > n_poles silently gave n_poles - 1 zeros; n_poles=0 silently became 2."""
+    from fts_tool.ident.vectfit import vector_fit
+
+    with pytest.raises(InputError, match=name):
+        vector_fit(_F, _h(), **kw)
+
+
+def test_vector_fit_orders_as_asked():
+    from fts_tool.ident.vectfit import vector_fit
+
+    fit = vector_fit(_F, _h(), n_poles=2, n_zeros=0)
+    assert fit.poles.size == 2 and fit.zeros.size == 0
+    np.testing.assert_allclose(np.sort(np.abs(fit.poles)), [2 * np.pi * 600] * 2, rtol=1e-6)
+    assert vector_fit(_F, _h()).poles.size == 2  # neither n_poles nor n_pairs: 2
+
+
+def test_the_common_pole_fits_refuse_more_zeros_than_poles():
+    from fts_tool.ident.vectfit import fit_from_poles, start_poles, vector_fit_multi
+
+    with pytest.raises(InputError, match="n_zeros"):
+        vector_fit_multi(_F, _h()[:, None], n_poles=2, n_zeros=3)
+    with pytest.raises(InputError, match="n_zeros"):
+        fit_from_poles(_F, _h(), np.ones(_F.size), start_poles(_F, 2), 3)
