@@ -42,5 +42,5 @@ def chunks(n: int, size: int) -> Iterator[slice]:
     # checked here, not in a generator, so that the error comes at the call; size 0 gave n
     # empty slices and a negative size slices with negative stops, e.g. slice(0, -1)
     if size < 1:
-        raise InputError(f"expected a chunk size (${{size}}) of at least 1, found {size}")
+        raise InputError(f"expected a chunk size of at least 1, found {size}", where="size")
     return (slice(start, min(start + size, n)) for start in range(0, n, size))
