@@ -62,6 +62,7 @@ from .quality import (
     noise_floor,
     score_nrmse,
     within_noise,
+    within_noise_warning,
 )
 from .rational import RationalFit
 from .screen import isolated_outliers
@@ -360,7 +361,7 @@ def resolved_hold(data: object, opts: IdentifyOptions) -> tuple[IdentifyOptions,
 
 
 def clipping_warning(y: NDArray[np.float64], unit: str) -> list[str]:
-    """A warning when a record's output sits at its largest or smallest value in many
+    """A flag when a record's output sits at its largest or smallest value in many
     samples: clipped by a sensor's or a DAQ's range (a plant's response reaches an extreme
     once per peak; a clipped one stays there). The fit then describes the distorted record
     (an invented pole pair beside a clipped mode, 13.9 % off the truth, had passed unnoticed).
@@ -375,7 +376,8 @@ def clipping_warning(y: NDArray[np.float64], unit: str) -> list[str]:
     Returns
     -------
     list of str
-        One warning, or none: at least 20 samples and 0.2 % of the record at the extremes.
+        One message (a flag of the fit), or none: at least 20 samples and 0.2 % of the
+        record at the extremes.
     """
     y = np.asarray(y, float)
     if y.size < 100:
@@ -597,16 +599,9 @@ def _within_noise(held: float | None, limit: float, floor: float | None,
     if not within_noise(held, limit, floor):
         return []
     assert held is not None and floor is not None
-    excess = beyond_noise(held, floor)
     how = "measured" if ln.measured_sigma is not None else \
         "estimated from the scatter of neighbouring lines"
-    return [f"the held-out NRMSE {100 * held:.3g} % is above the limit {100 * limit:.3g} % "
-            f"(${{max_validation_error}}), but the data's noise ({how}) accounts for "
-            + (f"all of it ({100 * floor:.3g} %)" if excess == 0 else
-               f"{100 * floor:.3g} % of it: beyond the noise the model is off by at most "
-               f"{100 * excess:.3g} %")
-            + ", which is as far as these data can check the model (average more, or measure "
-            "at a higher level, for a closer check)"]
+    return [within_noise_warning(held, limit, floor, f" (the noise {how})")]
 
 
 def _flags(held: float | None, limit: float, floor: float | None, c: Candidate) -> list[str]:
@@ -773,8 +768,10 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
                          "multi-channel one", where="${validate}")
     val = _lines(validation, opts) if validation is not None else None
     progress("FRF estimate", 1, 1)
-    warnings = [*ln.est.warnings, *_coherence_warning(ln)] + (
-        clipping_warning(data.y, data.output_unit) if isinstance(data, TimeSeries) else [])
+    warnings = [*ln.est.warnings, *_coherence_warning(ln)]
+    # a clipped record is not the plant's linear response: the model is not validated by
+    # it, whatever its score (a flag: the CLI exits 1)
+    clipped = clipping_warning(data.y, data.output_unit) if isinstance(data, TimeSeries) else []
     notes = [*data.notes, *hold_notes]
     progress("model fit", 0, 1)
     cands, cand_notes = _all_candidates(ln, val, opts)
@@ -800,6 +797,8 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
     progress("nonlinearity check", 1, 1)
     report = _report(ln, chosen, model, param_std, warnings, notes + cand_notes + fit_notes,
                      val, cands, opts)
+    if clipped:
+        report = report.model_copy(update={"flags": [*report.flags, *clipped]})
     plant = _plant(data, ln, model, force_model, report, opts)
     return IdentifyResult(plant, ln.est, chosen.fit)
 

@@ -28,7 +28,13 @@ from ..errors import InputError
 from ..io import FrfMatrix, FrfTable, MultiSeries, parse_channel
 from .common_poles import CommonFit, fit_common_poles
 from .matrix import MatrixLines, estimate_frf_matrix, matrix_lines
-from .quality import beyond_noise, fit_quality, noise_floor, within_noise
+from .quality import (
+    beyond_noise,
+    fit_quality,
+    noise_floor,
+    within_noise,
+    within_noise_warning,
+)
 from .select import MAX_POLES
 
 if TYPE_CHECKING:
@@ -177,14 +183,7 @@ def _flags(held: float, limit: float, floor: float | None) -> tuple[list[str], l
     excess = beyond_noise(held, floor)
     if within_noise(held, limit, floor):
         assert floor is not None
-        return [], [f"the held-out NRMSE {100 * held:.3g} % (RMS over channels) is above the "
-                    f"limit {100 * limit:.3g} % (${{max_validation_error}}), but the data's "
-                    "noise accounts for "
-                    + (f"all of it ({100 * floor:.3g} %)" if excess == 0 else
-                       f"{100 * floor:.3g} % of it: beyond the noise the model is off by at "
-                       f"most {100 * excess:.3g} %")
-                    + ", which is as far as these data can check the model (average more, or "
-                    "measure at a higher level)"]
+        return [], [within_noise_warning(held, limit, floor, " (RMS over channels)")]
     noise = "" if floor is None else (f" (the data's noise accounts for {100 * floor:.3g} %, "
                                       f"the model is off by {100 * excess:.3g} % beyond it)")
     return [f"the held-out NRMSE {100 * held:.3g} % (RMS over channels) exceeds the limit "

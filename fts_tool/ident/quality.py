@@ -19,7 +19,7 @@ from ._filters import running_median
 __all__ = ["FitQuality", "fit_quality", "line_sigma", "line_weights", "weighted_nrmse",
            "noise_weights", "score_nrmse", "estimated_sigma", "smoothed_magnitude",
            "NOISE_FLOOR", "noise_floor", "beyond_noise", "within_noise",
-           "MAX_CHECKING_FLOOR"]
+           "within_noise_warning", "MAX_CHECKING_FLOOR"]
 
 NOISE_FLOOR = 0.01  # of the smoothed magnitude: the least noise a line is taken to have
 
@@ -324,3 +324,28 @@ def beyond_noise(held: float, floor: float | None) -> float:
     if floor is None or not floor > 0:
         return held
     return float(np.sqrt(max(held**2 - floor**2, 0.0)))
+
+
+def within_noise_warning(held: float, limit: float, floor: float, what: str) -> str:
+    """The warning of a held-out score the data's noise accounts for (:func:`within_noise`).
+
+    Parameters
+    ----------
+    held, limit, floor : float
+        The held-out NRMSE, the limit, and what the noise alone gives.
+    what : str
+        Text after "the held-out NRMSE x %": the figure's scope, e.g. " (RMS over channels)".
+
+    Returns
+    -------
+    str
+        The warning (it names ``${max_validation_error}``).
+    """
+    excess = beyond_noise(held, floor)
+    return (f"the held-out NRMSE {100 * held:.3g} %{what} is above the limit "
+            f"{100 * limit:.3g} % (${{max_validation_error}}), but the data's noise accounts "
+            "for " + (f"all of it ({100 * floor:.3g} %)" if excess == 0 else
+                      f"{100 * floor:.3g} % of it: beyond the noise the model is off by at "
+                      f"most {100 * excess:.3g} %")
+            + ", which is as far as these data can check the model (average more, or measure "
+            "at a higher level, for a closer check)")

@@ -115,7 +115,7 @@ def test_a_score_the_noise_accounts_for_is_a_warning_not_a_flag(noisy_frf: FrfTa
     assert fit.flags == []
     excess = beyond_noise(held, floor)
     assert excess == pytest.approx(np.sqrt(max(held**2 - floor**2, 0.0))) and excess < 0.15
-    assert any("noise (estimated from the scatter of neighbouring lines) accounts for" in w
+    assert any("(the noise estimated from the scatter of neighbouring lines) is above" in w
                for w in fit.warnings)
 
 
@@ -155,6 +155,11 @@ def test_a_clipped_output_is_said(shaker: TimeSeries):
     (warning,) = clipping_warning(clipped, "m")
     at = int(np.count_nonzero(np.abs(clipped) == rail))
     assert f"in {at} samples" in warning and "clipped" in warning
+    # identify flags it (the CLI exits 1): a clipped record validates no linear model
+    fit = identify(TimeSeries(fs=shaker.fs, u=shaker.u, y=clipped, input_unit="N",
+                              output_unit="m")).artefact.fit
+    assert fit is not None and warning in fit.flags
+    assert identify(shaker).artefact.fit.flags == []  # type: ignore[union-attr]
 
 
 def test_a_time_series_built_in_python_is_checked():
