@@ -459,12 +459,15 @@ def saturation_for(plant: Plant, opts: VerifyOptions) -> float | None:
 
 
 def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
-    """Worst and the 5/50/95 % percentiles of the finite values.
+    """Worst of the measured values and the 5/50/95 % percentiles of the finite ones.
 
-    ``worst`` is "min", "max", "min_abs" (the value of least magnitude, its sign kept: a
-    MATLAB-signed phase margin, -60 deg being worse than +70 deg) or "min_abs_log" (the
-    value nearest 1: a gain margin, 0.5 on a conditionally stable loop being as far from
-    0 dB as 2).
+    A NaN (a None in ``values``) is a value that could not be measured and is left out of
+    everything. ``worst`` is "min" or "max", over the measured values with infinities kept (an
+    unstable Monte-Carlo sample's tracking error is recorded as inf and makes the worst
+    unbounded; an infinite bandwidth is the best and never the "min"), "min_abs" (the finite
+    value of least magnitude, its sign kept: a MATLAB-signed phase margin, -60 deg being worse
+    than +70 deg) or "min_abs_log" (the finite value nearest 1: a gain margin, 0.5 on a
+    conditionally stable loop being as far from 0 dB as 2).
 
     Parameters
     ----------
@@ -478,9 +481,8 @@ def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
     -------
     Spread
         ``worst``, ``p5``, ``p50``, ``p95`` (None where not finite); all None when no value is
-        finite. For ``"min"``/``"max"`` the worst is taken over every value, not only the
-        finite ones: a NaN (a None in ``values``), or an infinity on the worst side, makes it
-        None.
+        finite. For ``"min"``/``"max"`` the worst is taken over every measured (non-NaN)
+        value, infinities included: an infinity on the worst side makes it None.
     """
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, float)
     fin = v[np.isfinite(v)]
@@ -492,6 +494,9 @@ def spread(values: Iterable[float] | NDArray[np.float64], worst: str) -> Spread:
         with np.errstate(divide="ignore"):
             w = fin[int(np.argmin(np.abs(np.log(np.abs(fin)))))]
     else:
-        w = np.min(v) if worst == "min" else np.max(v)
+        # a NaN is unmeasured and left out; an infinity is a value (an unstable sample's
+        # error is recorded as inf and must stay the worst)
+        measured = v[~np.isnan(v)]
+        w = np.min(measured) if worst == "min" else np.max(measured)
     return Spread(worst=finite(w), p5=finite(np.percentile(fin, 5)),
                   p50=finite(np.percentile(fin, 50)), p95=finite(np.percentile(fin, 95)))
