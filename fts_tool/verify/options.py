@@ -21,8 +21,24 @@ MAX_FEED_M = 1.0  # a feed per revolution is micrometres; a metre is no machinin
 ALL_SCENARIOS = (*SCENARIOS, PERIODIC)
 
 
-def _finite(x: float) -> bool:
-    return isinstance(x, int | float) and math.isfinite(x)
+def _real(x: object) -> bool:
+    """A real number (not a bool): the bounds below may compare it without a TypeError."""
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _finite(x: object) -> bool:
+    return _real(x) and math.isfinite(x)  # type: ignore[arg-type]
+
+
+def _within(x: object, lo: float, hi: float) -> bool:
+    """``lo <= x <= hi`` for a real number, False for anything else (a str, None, a list)."""
+    return _real(x) and lo <= x <= hi  # type: ignore[operator]
+
+
+def _show(x: object) -> str:
+    """The value as a message shows it: ``:g`` for a number, ``repr`` for anything else (every
+    message is built before the checks run, so formatting must not fail on a bad value)."""
+    return format(x, "g") if _real(x) else repr(x)
 
 
 def validate_options(opts: VerifyOptions) -> None:
@@ -49,49 +65,56 @@ def validate_options(opts: VerifyOptions) -> None:
     Raises
     ------
     InputError
-        The first value out of bounds, with ``where`` naming the option (``${frequency_hz}``,
-        ``${noise}``, ``${spindle_rpm}``, ...).
+        The first value out of bounds or not a number, with ``where`` naming the option as
+        ``fts verify`` names it, so that the CLI renders it as the flag: the field's name
+        (``${frequency_hz}``, ``${seed}``, ...), except ``${noise}`` for ``noise_rms``,
+        ``${feed}`` for ``feed_m`` and ``${spindle_rpm}`` for ``spindle_hz`` (whose message
+        gives the speed in Hz and rpm).
     """
     checks = [
         (all(s in ALL_SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0,
          "scenario", f"unknown scenario in {list(opts.scenarios)}; expected "
          f"{', '.join(ALL_SCENARIOS)}"),
         (opts.frequency_hz is None or (_finite(opts.frequency_hz) and opts.frequency_hz > 0),
-         "frequency_hz", f"expected a positive, finite frequency, found {opts.frequency_hz} Hz"),
+         "frequency_hz",
+         f"expected a positive, finite frequency, found {_show(opts.frequency_hz)} Hz"),
         (opts.amplitude is None or (_finite(opts.amplitude) and 0 < opts.amplitude),
          "amplitude", f"expected a positive, finite amplitude (output units), found "
-         f"{opts.amplitude}"),
+         f"{_show(opts.amplitude)}"),
         (opts.duration_s is None or (_finite(opts.duration_s)
                                      and 0 < opts.duration_s <= MAX_DURATION_S),
          "duration_s", f"expected a duration in (0, {MAX_DURATION_S:g}] s, found "
-         f"{opts.duration_s}"),
+         f"{_show(opts.duration_s)}"),
         (_finite(opts.hysteresis) and 0 <= opts.hysteresis < 0.5, "hysteresis",
-         f"expected a hysteresis strength in [0, 0.5), found {opts.hysteresis}"),
+         f"expected a hysteresis strength in [0, 0.5), found {_show(opts.hysteresis)}"),
         (opts.saturation is None or (_finite(opts.saturation) and opts.saturation >= 0),
-         "saturation", f"expected a non-negative command limit, found {opts.saturation}"),
+         "saturation", f"expected a non-negative command limit, found "
+         f"{_show(opts.saturation)}"),
         (_finite(opts.noise_rms) and 0 <= opts.noise_rms, "noise",
          f"expected a finite, non-negative noise RMS (output units), found "
-         f"{opts.noise_rms:g}"),
-        (0 <= opts.monte_carlo <= MAX_MONTE_CARLO, "monte_carlo",
-         f"expected 0 to {MAX_MONTE_CARLO} Monte-Carlo samples, found {opts.monte_carlo}"),
-        (0 <= opts.seed < 2**32, "seed", f"expected a seed in [0, 2^32), found {opts.seed}"),
-        (opts.open_loop_unstable_poles is None or 0 <= opts.open_loop_unstable_poles <= 100,
+         f"{_show(opts.noise_rms)}"),
+        (_within(opts.monte_carlo, 0, MAX_MONTE_CARLO), "monte_carlo",
+         f"expected 0 to {MAX_MONTE_CARLO} Monte-Carlo samples, found "
+         f"{_show(opts.monte_carlo)}"),
+        (_within(opts.seed, 0, 2**32 - 1), "seed",
+         f"expected a seed in [0, 2^32), found {_show(opts.seed)}"),
+        (opts.open_loop_unstable_poles is None or _within(opts.open_loop_unstable_poles, 0, 100),
          "open_loop_unstable_poles",
-         f"expected 0 to 100 unstable poles, found {opts.open_loop_unstable_poles}"),
-        (opts.open_loop_integrators is None or 0 <= opts.open_loop_integrators <= 3,
+         f"expected 0 to 100 unstable poles, found {_show(opts.open_loop_unstable_poles)}"),
+        (opts.open_loop_integrators is None or _within(opts.open_loop_integrators, 0, 3),
          "open_loop_integrators",
-         f"expected 0 to 3 integrators, found {opts.open_loop_integrators}"),
+         f"expected 0 to 3 integrators, found {_show(opts.open_loop_integrators)}"),
         (opts.sample_rate_hz is None or (_finite(opts.sample_rate_hz)
                                          and 0 < opts.sample_rate_hz <= MAX_RATE_HZ),
          "sample_rate_hz", f"expected a sample rate in (0, {MAX_RATE_HZ:g}] Hz, found "
-         f"{opts.sample_rate_hz}"),
+         f"{_show(opts.sample_rate_hz)}"),
         (opts.computation_delay_samples is None
-         or 0 <= opts.computation_delay_samples <= MAX_DELAY_SAMPLES,
+         or _within(opts.computation_delay_samples, 0, MAX_DELAY_SAMPLES),
          "computation_delay_samples", f"expected 0 to {MAX_DELAY_SAMPLES} samples of "
-         f"computation delay, found {opts.computation_delay_samples}"),
+         f"computation delay, found {_show(opts.computation_delay_samples)}"),
         (opts.hold_delay_s is None or (_finite(opts.hold_delay_s) and opts.hold_delay_s >= 0),
          "hold_delay_s", f"expected a non-negative, finite hold delay, found "
-         f"{opts.hold_delay_s} s"),
+         f"{_show(opts.hold_delay_s)} s"),
     ]
     for ok, name, message in checks + _periodic_checks(opts):
         if not ok:
@@ -100,18 +123,22 @@ def validate_options(opts: VerifyOptions) -> None:
 
 def _periodic_checks(opts: VerifyOptions) -> list[tuple[bool, str, str]]:
     """The periodic scenario's options (issue 26)."""
+    hz = opts.spindle_hz
+    # given as spindle_hz from Python and as --spindle-rpm (/ 60) from the CLI: show both
+    spindle = (f"{hz:g} Hz ({60 * hz:g} rpm)"
+               if isinstance(hz, int | float) and not isinstance(hz, bool) else _show(hz))
     return [
         (opts.spindle_hz is None or (_finite(opts.spindle_hz) and opts.spindle_hz > 0),
-         "spindle_rpm", f"expected a positive, finite spindle speed, found "
-         f"{opts.spindle_hz} revolutions per second"),
-        (3 <= opts.revolutions <= MAX_REVOLUTIONS, "revolutions",
-         f"expected 3 to {MAX_REVOLUTIONS} revolutions, found {opts.revolutions}"),
-        (1 <= opts.harmonics <= MAX_HARMONICS, "harmonics",
-         f"expected 1 to {MAX_HARMONICS} harmonics, found {opts.harmonics}"),
+         "spindle_rpm", f"expected a positive, finite spindle speed, found {spindle}"),
+        (_within(opts.revolutions, 3, MAX_REVOLUTIONS), "revolutions",
+         f"expected 3 to {MAX_REVOLUTIONS} revolutions, found {_show(opts.revolutions)}"),
+        (_within(opts.harmonics, 1, MAX_HARMONICS), "harmonics",
+         f"expected 1 to {MAX_HARMONICS} harmonics, found {_show(opts.harmonics)}"),
         (opts.surface is None or opts.harmonics == 1, "harmonics",
          "expected harmonics or a surface, found both (a surface's tool path has its own)"),
         (_finite(opts.feed_m) and 0 <= opts.feed_m <= MAX_FEED_M, "feed",
-         f"expected a feed per revolution in [0, {MAX_FEED_M:g}] m, found {opts.feed_m:g}"),
+         f"expected a feed per revolution in [0, {MAX_FEED_M:g}] m, found "
+         f"{_show(opts.feed_m)} m"),
         (not opts.monte_carlo or not opts.scenarios or opts.scenarios[0] != PERIODIC, "monte_carlo",
          "the Monte-Carlo runs simulate the first scenario, which cannot be the periodic one; "
          "list another scenario first"),

@@ -38,3 +38,77 @@ def test_spread_max_an_infinite_worst_stays_unbounded():
 
 def test_spread_only_unmeasured_values():
     assert spread([None, float("nan")], "min").worst is None
+
+
+# --- validate_options: a non-number is an InputError naming the option --------------------
+
+_NOT_NUMBERS = [
+    ("noise_rms", "abc", "noise"), ("noise_rms", None, "noise"),
+    ("hysteresis", "0.1", "hysteresis"), ("monte_carlo", "3", "monte_carlo"),
+    ("seed", "1", "seed"), ("open_loop_unstable_poles", "1", "open_loop_unstable_poles"),
+    ("open_loop_integrators", [1], "open_loop_integrators"),
+    ("computation_delay_samples", "2", "computation_delay_samples"),
+    ("revolutions", "10", "revolutions"), ("harmonics", None, "harmonics"),
+    ("feed_m", "5um", "feed"), ("spindle_hz", "x", "spindle_rpm"),
+]
+
+
+@pytest.mark.parametrize(("field", "value", "name"), _NOT_NUMBERS)
+def test_validate_options_non_number_is_an_input_error(field, value, name):
+    from fts_tool.errors import InputError
+    from fts_tool.verify.common import VerifyOptions
+    from fts_tool.verify.options import validate_options
+
+    opts = VerifyOptions(scenarios=("periodic",), **{field: value})
+    with pytest.raises(InputError) as info:
+        validate_options(opts)
+    assert info.value.where == "${" + name + "}"
+    assert "expected" in info.value.message and "found" in info.value.message
+    assert "\n" not in info.value.one_line()
+
+
+# --- validate_options: every ${name} renders as an `fts verify` flag -----------------------
+
+_OUT_OF_BOUNDS = [
+    dict(scenarios=("nope",)), dict(frequency_hz=-1.0), dict(amplitude=0.0),
+    dict(duration_s=100.0), dict(hysteresis=0.7), dict(saturation=-1.0),
+    dict(noise_rms=-1e-9), dict(monte_carlo=-1), dict(seed=-1),
+    dict(open_loop_unstable_poles=-1), dict(open_loop_integrators=9),
+    dict(sample_rate_hz=0.0), dict(computation_delay_samples=-1), dict(hold_delay_s=-1.0),
+    dict(scenarios=("periodic",), spindle_hz=-5 / 60), dict(scenarios=("periodic",),
+                                                            revolutions=2),
+    dict(scenarios=("periodic",), harmonics=0), dict(scenarios=("periodic",), feed_m=2.0),
+    dict(scenarios=("periodic",), monte_carlo=3),
+]
+
+
+@pytest.mark.parametrize("kw", _OUT_OF_BOUNDS)
+def test_validate_options_names_render_as_cli_flags(kw):
+    import re
+
+    from fts_tool.cli.common import flag_names
+    from fts_tool.cli.verify import verify_cmd
+    from fts_tool.errors import InputError
+    from fts_tool.verify.common import VerifyOptions
+    from fts_tool.verify.options import validate_options
+
+    flags = flag_names(verify_cmd)
+    with pytest.raises(InputError) as info:
+        validate_options(VerifyOptions(**kw))
+    err = info.value
+    tokens = re.findall(r"\$\{(\w+)\}", f"{err.where} {err.message} {err.hint or ''}")
+    assert tokens, err.one_line()
+    assert all(t in flags for t in tokens), (tokens, err.one_line())
+    assert err.render(flags).startswith("--")
+
+
+def test_spindle_message_gives_the_speed_in_rpm_too():
+    # the CLI gives --spindle-rpm (divided by 60 into spindle_hz): -5 rpm is -0.0833 Hz
+    from fts_tool.errors import InputError
+    from fts_tool.verify.common import VerifyOptions
+    from fts_tool.verify.options import validate_options
+
+    with pytest.raises(InputError) as info:
+        validate_options(VerifyOptions(scenarios=("periodic",), spindle_hz=-5 / 60))
+    assert "-5 rpm" in info.value.message
+    assert "-0.0833333 Hz" in info.value.message
