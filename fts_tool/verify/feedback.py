@@ -19,7 +19,7 @@ feedforward, are).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -81,8 +81,12 @@ class FeedbackAnalysis:
         Stability of each continuous configuration.
     full : str
         Name of the full configuration (the last of ``closed``).
-    warnings : list of str
-        Messages for the report (none are added at present).
+
+    Notes
+    -----
+    It carries no warnings: what the analysis finds out of order is a check of the report (an
+    unstable configuration, the DOB's included, fails its ``closed_loop_stable`` gate) or an
+    InputError (stability that cannot be decided, an undeclared unstable open loop).
     """
 
     omega: Array
@@ -98,7 +102,6 @@ class FeedbackAnalysis:
     closed_records: dict[str, ClosedLoopMetrics]
     continuous_stable: dict[str, bool]
     full: str
-    warnings: list[str] = field(default_factory=list)
 
 
 def configuration_names(blocks: dict[str, object]) -> list[str]:
@@ -412,7 +415,6 @@ def analyse_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: Veri
         :func:`checked` (a loop's stability cannot be decided, or an undeclared unstable open
         loop).
     """
-    warnings: list[str] = []
     cb, db = loop.continuous, loop.blocks
     hint = c.specs.crossover_hz if c.specs is not None and c.specs.strategy == "pid" else None
     views = plant_views(plant, cb["feedback"], loop, opts, hint, c, name)
@@ -439,4 +441,4 @@ def analyse_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: Veri
     return FeedbackAnalysis(views.sampled_grid, fb.loop, m, rec,
                             loop_metrics(fc.margins, fc.stable, fc.unstable_closed_loop_poles),
                             views.grid, fc.loop, dob_rec, dob_cont, closed, records,
-                            cont_stable, list(closed)[-1], warnings)
+                            cont_stable, list(closed)[-1])

@@ -197,7 +197,7 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
     fa = analyse_feedback(plant, c, loop, opts, name)
     spec_fc = c.specs.crossover_hz if isinstance(c.specs, PidSpecs) else None
     opts, notes = scenario_options(plant, opts, spec_fc or None)
-    warnings = list(fa.warnings) + notes
+    warnings = list(notes)
     run = periodic = None
     others = replace(opts, scenarios=tuple(s for s in opts.scenarios if s != PERIODIC))
     if opts.use_frf or plant.model is None:
