@@ -87,6 +87,10 @@ class IffAnalysis:
         Reference span of each scenario, plant output units.
     warnings : list of str
         Messages for the report (hysteresis below the tolerated gain).
+    input_half_span : float or None
+        The actuator-input half-span the hysteresis was calibrated to, amplitude /
+        :func:`~fts_tool.verify.common.command_gain` of the position channel, plant input
+        units (None when the analysis was built without it).
     """
 
     fp: ForceLoopPlant
@@ -110,6 +114,7 @@ class IffAnalysis:
     traces: dict[str, SimResult] = field(default_factory=dict)
     spans: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    input_half_span: float | None = None
 
 
 def damping_loop_controller(c: Controller) -> Tf:
@@ -184,7 +189,8 @@ def analyse_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOpt
         Grids, loops, margins and records of the sampled and continuous tracking loops, the
         damping loop's record, the closed loop ``"iff+pi"`` and its record, first-mode damping,
         damping-loop stability, minimum actuator gain, DC gain of the damped plant, the
-        hysteresis and saturation used, and per scenario the tracking figures, trace and span.
+        hysteresis (and the input half-span it was calibrated to) and saturation used, and per
+        scenario the tracking figures, trace and span.
 
     Raises
     ------
@@ -215,7 +221,8 @@ def analyse_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOpt
     # incremental gain g drops (hysteresis), g G_f + beta must keep a positive DC and HF gain
     g_min = max(-c.iff.beta / fp.force_dc_gain, -c.iff.beta / fp.force_hf_gain, 0.0)
     # hysteresis acts on the actuator input v; its half-span is the input the loop needs
-    hyst = hysteresis_for(opts, command_gain(fp.position, opts))
+    gain = command_gain(fp.position, opts)
+    hyst = hysteresis_for(opts, gain)
     out = IffAnalysis(fp, ws, res.loop, margins, rec,
                       loop_metrics(cont.margins, cont.stable, cont.unstable_closed_loop_poles),
                       w, cont.loop, _damping_loop(c, fp), {"iff+pi": t},
@@ -223,6 +230,8 @@ def analyse_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOpt
                       first_mode_damping(poles), damping_ok, g_min,
                       damped.dc_gain() if damped.den[-1] else 1.0, hyst,
                       saturation_for(plant, opts))
+    # recorded (it was None), as the feedback path records the half-span it calibrated to
+    out.input_half_span = opts.reference_amplitude / gain
     out.warnings += _hysteresis_warning(c, hyst, g_min, opts.hysteresis)
     for sc_name in opts.scenarios:
         sc = scenario(sc_name, loop.sample_rate_hz, opts)

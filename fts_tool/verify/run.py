@@ -247,7 +247,8 @@ def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         tracking={"iff+pi": ia.tracking}, monte_carlo=mc, damping=ia.damping,
         damping_loop_stable=ia.damping_loop_stable, iff_min_actuator_gain=ia.min_actuator_gain)
     settings: dict[str, object] = dict(
-        saturation=ia.saturation, hysteresis=hysteresis_settings(opts, ia.hysteresis, None),
+        saturation=ia.saturation,
+        hysteresis=hysteresis_settings(opts, ia.hysteresis, ia.input_half_span),
         iff_inner_rate_hz=loop.sample_rate_hz * iff_oversampling(c, ia.fp,
                                                                  loop.sample_rate_hz),
         damped_dc_gain=ia.damped_dc_gain)

@@ -112,3 +112,31 @@ def test_spindle_message_gives_the_speed_in_rpm_too():
         validate_options(VerifyOptions(scenarios=("periodic",), spindle_hz=-5 / 60))
     assert "-5 rpm" in info.value.message
     assert "-0.0833333 Hz" in info.value.message
+
+
+# --- the IFF report records the half-span its hysteresis was calibrated to -----------------
+
+def test_iff_hysteresis_records_its_input_half_span():
+    from fts_tool.artefacts import parse_artefact
+    from fts_tool.sim import calibrate_bouc_wen
+    from fts_tool.tuning.iff import tune_iff
+    from fts_tool.verify.common import VerifyOptions
+    from fts_tool.verify.requirements import Requirements
+    from fts_tool.verify.run import check
+
+    from ..conftest import IFF_PLANT, PHYS
+
+    plant = parse_artefact(IFF_PLANT, "plant")
+    c = tune_iff(plant, damping=0.707).artefact
+    amplitude = 1e-6
+    rep = check(plant, c, Requirements(), VerifyOptions(
+        scenarios=("sine",), amplitude=amplitude, frequency_hz=200.0, hysteresis=0.1,
+        duration_s=0.01)).artefact
+    h = rep.settings.hysteresis
+    # the actuator's expansion reaches the tool through the stiffness divider
+    # k_a / (k_a + k_f) at DC: 100 / (100 + 300) = 0.25 (IFF paper, Sec. 5)
+    ka, kf = PHYS["actuator_stiffness_n_per_m"], PHYS["flexure_stiffness_n_per_m"]
+    half = amplitude / (ka / (ka + kf))
+    assert h.input_half_span == pytest.approx(half, rel=1e-9)
+    bw = calibrate_bouc_wen(0.1, half)
+    assert (h.alpha, h.beta, h.gamma) == pytest.approx((bw.alpha, bw.beta, bw.gamma))
