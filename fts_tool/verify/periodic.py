@@ -241,8 +241,9 @@ def periodic_record(res: SimResult, sc: PeriodicScenario, saturation: float | No
         ``diverged=True``), also the steady-state max and RMS error, the form error y - r (PV,
         RMS), the converged revolution (1-based; None when a revolution is not finite), the
         error ratio, the peak command, the saturated fraction and the growth from the
-        last-but-one revolution to the last (each floored at :data:`GROWTH_FLOOR` x span).
-        Errors in plant output units.
+        last-but-one revolution to the last (each floored at :data:`GROWTH_FLOOR` x span;
+        None when the last-but-one revolution, outside a one-revolution steady state, is not
+        finite). Errors in plant output units.
     """
     e = res.error[member]
     bounds = sc.boundaries()
@@ -265,7 +266,10 @@ def periodic_record(res: SimResult, sc: PeriodicScenario, saturation: float | No
     if saturation is not None:
         sat = float(np.mean(np.abs(res.u[member]) >= saturation * (1 - 1e-12)))
     floor = GROWTH_FLOOR * sc.span
-    growth = float(max(per_max[-1], floor) / max(per_max[-2], floor))
+    # the last revolution is in the steady state (finite); the one before need not be (a
+    # single steady revolution), and max(nan, floor) is nan: no growth without it
+    growth = (float(max(per_max[-1], floor) / max(per_max[-2], floor))
+              if np.isfinite(per_max[-2]) else None)
     return PeriodicMetrics(
         **base, max_abs_error_m=mx, rms_error_m=float(np.sqrt(np.mean(steady**2))),
         form_error_pv_m=float(np.max(form) - np.min(form)),

@@ -140,3 +140,42 @@ def test_iff_hysteresis_records_its_input_half_span():
     assert h.input_half_span == pytest.approx(half, rel=1e-9)
     bw = calibrate_bouc_wen(0.1, half)
     assert (h.alpha, h.beta, h.gamma) == pytest.approx((bw.alpha, bw.beta, bw.gamma))
+
+
+# --- periodic_record: a growth needs a measured last-but-one revolution --------------------
+
+def _periodic_run(bad_revolution: int | None):
+    import numpy as np
+
+    from fts_tool.sim import SimResult
+    from fts_tool.sim.periodic import make_periodic_scenario
+
+    # 5 revolutions of 100 samples; the steady state is the last one (5 // 10 -> 1)
+    sc = make_periodic_scenario(sample_rate_hz=10e3, frequency_hz=100.0, revolutions=5,
+                                amplitude=1e-6)
+    e = np.full(sc.t.size, 1e-8)
+    e[-100:] = 2e-8  # the last revolution's max |error|
+    if bad_revolution is not None:
+        e[bad_revolution * 100 + 10] = np.nan
+    res = SimResult(t=sc.t, r=sc.r, y=(sc.r - e)[None, :], u=np.zeros((1, sc.t.size)))
+    return res, sc
+
+
+def test_periodic_growth_without_a_measured_last_but_one_revolution():
+    from fts_tool.verify.periodic import periodic_record
+
+    res, sc = _periodic_run(bad_revolution=3)  # the 4th revolution is not finite
+    rec = periodic_record(res, sc, None, repetitive=False)
+    assert not rec.diverged
+    assert rec.per_revolution_max_abs_error_m[3] is None
+    assert rec.error_growth is None  # no measured revolution to compare the last one with
+    assert rec.max_abs_error_m == pytest.approx(2e-8)
+
+
+def test_periodic_growth_of_measured_revolutions():
+    from fts_tool.verify.periodic import periodic_record
+
+    res, sc = _periodic_run(bad_revolution=None)
+    rec = periodic_record(res, sc, None, repetitive=False)
+    # 2e-8 / 1e-8, both above the floor (GROWTH_FLOOR 1e-3 x the 2e-6 span = 2e-9)
+    assert rec.error_growth == pytest.approx(2.0, rel=1e-6)
