@@ -77,8 +77,13 @@ def _term(item: Any, where: str) -> SurfaceTerm:
                              where=f"{where}.{key}")
     required = {"grid": valid, "sphere": ("radius_m",), "tilt": ()}[kind]
     missing = [k for k in required if k not in values]
-    if missing or not values:
-        raise InputError(f"a {kind} term needs {', '.join(missing or valid)}", where=where)
+    found = ", ".join(values) or "none of its keys"
+    if missing:
+        raise InputError(f"a {kind} term needs {', '.join(missing)}; expected "
+                         f"{', '.join(required)}, found {found}", where=where)
+    if not values:  # a tilt term: every key is optional, but one of them is needed
+        raise InputError(f"a {kind} term needs {' or '.join(valid)}; expected at least one, "
+                         f"found {found}", where=where)
     return SurfaceTerm(kind=kind, **values)
 
 
@@ -131,12 +136,12 @@ def surface_from_dict(data: dict[str, Any], where: str = "${surface}") -> Surfac
     ------
     InputError
         Another top-level table or an unknown key; an aperture radius that is missing, not a
-        finite number or not positive; terms that are not a list of tables, of an unknown
-        kind, with an unknown or missing key, a non-finite value or a non-positive period or
-        radius; a polar map with an unknown key, fewer than two radii or angles, radii or
-        angles not increasing, a negative one or an angle of 2 pi or more, or heights that
-        are not one row per radius of one finite value per angle; neither terms nor a polar
-        map; a name that is not a string.
+        finite number or not positive; terms that are not a list of tables, of an unknown kind,
+        with an unknown or missing key (a tilt term: neither slope), a non-finite value or a
+        non-positive period or radius; a polar map with an unknown key, fewer than two radii or
+        angles, radii or angles not increasing, a negative one or an angle of 2 pi or more, or
+        heights that are not one row per radius of one finite value per angle; neither terms nor
+        a polar map; a name that is not a string.
     """
     table = only_table(data, "surface", where)
     unknown = set(table) - {"name", "aperture_radius_m", "terms", "polar"}

@@ -179,3 +179,27 @@ def test_periodic_growth_of_measured_revolutions():
     rec = periodic_record(res, sc, None, repetitive=False)
     # 2e-8 / 1e-8, both above the floor (GROWTH_FLOOR 1e-3 x the 2e-6 span = 2e-9)
     assert rec.error_growth == pytest.approx(2.0, rel=1e-6)
+
+
+# --- surface: a tilt term needs either slope ------------------------------------------------
+
+def _surface(term):
+    return {"surface": {"name": "s", "aperture_radius_m": 1e-3, "terms": [term]}}
+
+
+def test_tilt_term_without_slopes_asks_for_either():
+    from fts_tool.errors import InputError
+    from fts_tool.verify.surface import surface_from_dict
+
+    with pytest.raises(InputError) as info:
+        surface_from_dict(_surface({"kind": "tilt"}))
+    assert "slope_x or slope_y" in info.value.message
+    assert "expected" in info.value.message and "found" in info.value.message
+
+
+@pytest.mark.parametrize("key", ["slope_x", "slope_y"])
+def test_tilt_term_with_one_slope_is_enough(key):
+    from fts_tool.verify.surface import surface_from_dict
+
+    s = surface_from_dict(_surface({"kind": "tilt", key: 1e-4}))
+    assert getattr(s.terms[0], key) == 1e-4
