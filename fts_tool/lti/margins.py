@@ -57,7 +57,9 @@ class Margins:
 
     @property
     def gain_margin_db(self) -> float:
-        """Gain margin in dB (``inf`` without a phase crossing)."""
+        """Gain margin in dB: 20 log10 of ``gain_margin``, ``inf`` without a phase crossing;
+        ``-inf`` when ``gain_margin`` is not positive (0, negative or NaN), which
+        :func:`loop_margins` never gives (its margins are 1/|L| > 0)."""
         return float(20 * np.log10(self.gain_margin)) if self.gain_margin > 0 else -np.inf
 
     @property

@@ -41,8 +41,9 @@ def make_scenario(name: str, *, sample_rate_hz: float, frequency_hz: float, ampl
       with A_s = amplitude/4 (1.25 um for 5 um), spatial period 250 um, along a circle of radius
       2 mm at 15 rpm, sped up to ``frequency_hz`` per spatial period so the record stays
       short, plus an input-equivalent cutting disturbance: a force proportional to the depth of
-      cut (``disturbance_amplitude`` at full depth, default 0.5 V, the order of the paper's
-      DOB output, Fig. 10c) with 10 % seeded broadband noise.
+      cut (``disturbance_amplitude`` at full depth; 0, the signature's default, stands for
+      0.5 input units, 0.5 V being the order of the paper's DOB output, Fig. 10c) with 10 %
+      seeded broadband noise.
 
     Parameters
     ----------
@@ -57,7 +58,9 @@ def make_scenario(name: str, *, sample_rate_hz: float, frequency_hz: float, ampl
     duration_s : float or None
         Simulated time, s; None: five periods, at least 20 ms.
     disturbance_amplitude : float
-        The cutting disturbance at full depth, in the plant's input units.
+        The cutting disturbance at full depth, in the plant's input units; 0 (the default)
+        means 0.5 (a cutting scenario always has a disturbance; the scenario's
+        ``params["disturbance_amplitude"]`` records the one used).
     seed : int
         Seed of the cutting disturbance's noise.
 

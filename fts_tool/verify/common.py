@@ -54,7 +54,8 @@ class VerifyOptions:
     noise_rms : float
         Sensor noise RMS (plant output units).
     disturbance_amplitude : float
-        Input disturbance of the cutting scenario (plant input units).
+        Input disturbance of the cutting scenario (plant input units); 0 (the default) means
+        0.5 (:func:`fts_tool.sim.make_scenario`).
     sample_rate_hz : float, optional
         Rate of the sampled loop; default the controller's (its discrete blocks', which no
         other rate may contradict), else its specs', else 50 kHz.
