@@ -150,6 +150,9 @@ class PlantResult:
     periodic : dict
         configuration -> :class:`fts_tool.verify.periodic.PeriodicTrace` of the periodic
         scenario.
+    output_unit : str
+        The plant's output unit (``plant.units.output``), the unit of the traces' reference,
+        output and error (the figures scale a length to um or nm, show any other unit as is).
     """
 
     name: str
@@ -161,6 +164,7 @@ class PlantResult:
     continuous_omega: NDArray[np.float64] | None = None
     continuous_loop: NDArray[np.complex128] | None = None
     periodic: dict[str, Any] = field(default_factory=dict)
+    output_unit: str = "m"
 
 
 @dataclass

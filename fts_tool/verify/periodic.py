@@ -406,7 +406,8 @@ PERIODIC_LIMITS = (("tracking_error_max_m", "max_abs_error_m", "m"),
                    ("error_ratio_max", "error_ratio", ""))
 
 
-def _gates(tag: str, v: PeriodicMetrics, span: float, plant: str | None) -> list[Check]:
+def _gates(tag: str, v: PeriodicMetrics, span: float, plant: str | None, unit: str
+           ) -> list[Check]:
     def gate(name: str, value: Any, limit: Any, unit: str, passed: bool,
              detail: str | None = None) -> Check:
         return Check(name=f"{name}[{tag}]", value=value, limit=limit, unit=unit,
@@ -417,7 +418,7 @@ def _gates(tag: str, v: PeriodicMetrics, span: float, plant: str | None) -> list
                      f"{DIVERGENCE_SPANS:g} x the reference span")]
     e = v.max_abs_error_m
     out = [gate("divergence", False, False, "", True),
-           gate("error_within_span", e, span, "m", e is not None and e <= span,
+           gate("error_within_span", e, span, unit, e is not None and e <= span,
                 "steady-state max |error| against the reference span")]
     if v.saturated_fraction is not None:
         f = v.saturated_fraction
@@ -431,7 +432,8 @@ def _gates(tag: str, v: PeriodicMetrics, span: float, plant: str | None) -> list
 
 
 def periodic_checks(req: Requirements, periodic: dict[str, PeriodicMetrics] | None,
-                    span: float | None, plant: str | None = None) -> list[Check]:
+                    span: float | None, plant: str | None = None, unit: str = "m"
+                    ) -> list[Check]:
     """The periodic scenario's gates on every configuration and its requirements
     (``[requirements.scenarios.periodic]``, else the general limits) on the last one (with
     the repetitive controller when the controller has one).
@@ -449,6 +451,9 @@ def periodic_checks(req: Requirements, periodic: dict[str, PeriodicMetrics] | No
         (None counts as 0).
     plant : str, optional
         The plant's name, recorded in every check.
+    unit : str
+        The plant's output unit (default ``"m"``), the unit of the error checks (their
+        requirement keys say ``_m``, the length case).
 
     Returns
     -------
@@ -461,13 +466,15 @@ def periodic_checks(req: Requirements, periodic: dict[str, PeriodicMetrics] | No
     out: list[Check] = []
     names = list(periodic)
     for name in names:
-        out += _gates(f"{name}/{PERIODIC}", periodic[name], span or 0.0, plant)
+        out += _gates(f"{name}/{PERIODIC}", periodic[name], span or 0.0, plant, unit)
     last = names[-1]
     v = periodic[last]
-    for key, metric, unit in PERIODIC_LIMITS:
+    for key, metric, limit_unit in PERIODIC_LIMITS:
+        # the errors are in the plant's output unit ("m" in the table is the length case)
         ch = limit_check(f"{metric.removesuffix('_m')}[{last}/{PERIODIC}]",
                          getattr(v, metric), req.scenario_limit(PERIODIC, key),
-                         unit, "max", plant=plant, detail=_detail(key, v))
+                         unit if limit_unit == "m" else limit_unit, "max", plant=plant,
+                         detail=_detail(key, v))
         if ch is not None:
             out.append(ch)
     return out

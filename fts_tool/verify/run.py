@@ -225,7 +225,8 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         saturation=ran.saturation, hysteresis=ran.hysteresis)
     result = PlantResult(name, fa.omega, fa.loop, fa.margins, fa.closed,
                          run.traces if run else {}, fa.continuous_omega, fa.continuous_loop,
-                         periodic=periodic.traces if periodic else {})
+                         periodic=periodic.traces if periodic else {},
+                         output_unit=plant.units.output)
     spans = dict(run.spans) if run else {}
     if periodic:
         spans[PERIODIC] = next(iter(periodic.traces.values())).scenario.span
@@ -253,7 +254,8 @@ def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
                                                                  loop.sample_rate_hz),
         damped_dc_gain=ia.damped_dc_gain)
     result = PlantResult(name, ia.omega, ia.loop, ia.margins, ia.closed,
-                         {"iff+pi": ia.traces}, ia.continuous_omega, ia.continuous_loop)
+                         {"iff+pi": ia.traces}, ia.continuous_omega, ia.continuous_loop,
+                         output_unit=plant.units.output)
     return _PlantRun(name, metrics, ia.spans, settings, result, warnings, req, opts,
                      plant.units.output)
 
@@ -269,7 +271,7 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
     for r in runs:
         own = plant_checks(r.requirements, r.metrics, r.spans, r.name, r.unit) + \
             periodic_checks(r.requirements, r.metrics.periodic, r.spans.get(PERIODIC),
-                            r.name) + repetitive_checks(
+                            r.name, r.unit) + repetitive_checks(
                 r.metrics.repetitive, c.repetitive.margin if c.repetitive else None, r.name)
         checks += own
         plants.append(PlantVerification(name=r.name, passed=all(ch.passed for ch in own),

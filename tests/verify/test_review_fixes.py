@@ -203,3 +203,26 @@ def test_tilt_term_with_one_slope_is_enough(key):
 
     s = surface_from_dict(_surface({"kind": "tilt", key: 1e-4}))
     assert getattr(s.terms[0], key) == 1e-4
+
+
+# --- the periodic scenario's error checks are in the plant's output unit --------------------
+
+def test_periodic_checks_in_the_output_unit():
+    from fts_tool.artefacts import parse_artefact
+    from fts_tool.verify.common import VerifyOptions
+    from fts_tool.verify.requirements import Requirements
+    from fts_tool.verify.run import check
+
+    # a heater (W) warming a part (K) under C = 1 at 40 kHz
+    plant = parse_artefact({"schema": "fts.plant/1", "units": {"input": "W", "output": "K"},
+                            "model": {"num": [2.0], "den": [0.01, 1.0]}}, "plant")
+    block = {"num": [1.0], "den": [1.0], "sos": [[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]]}
+    c = parse_artefact({"schema": "fts.controller/3", "feedback": {"num": [1.0], "den": [1.0]},
+                        "discrete": {"sample_rate_hz": 40e3, "method": "tustin",
+                                     "blocks": {"feedback": block}}}, "controller")
+    rep = check(plant, c, Requirements(rms_error_max_m=10.0), VerifyOptions(
+        scenarios=("periodic",), spindle_hz=10.0, revolutions=3, amplitude=0.5,
+        hysteresis=0.0, saturation=0.0)).artefact
+    errors = [ch for ch in rep.checks if ch.name.startswith(("error_within_span[", "rms_error["))]
+    assert {ch.name.split("[")[0] for ch in errors} == {"error_within_span", "rms_error"}
+    assert all(ch.unit == "K" for ch in errors), [(ch.name, ch.unit) for ch in errors]
