@@ -23,8 +23,9 @@ def _nyquist(result: PlantResult) -> Any:
     t = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.8, label="unit circle")
     sm = m.stability_margin
+    ms = 1 / sm if sm > 0 else np.inf  # a loop through -1 (sm = 0): Ms is infinite
     ax.plot(-1 + sm * np.cos(t), sm * np.sin(t), "r--", lw=0.8,
-            label=f"|1+L| = {sm:.2f} (Ms = {1 / sm:.2f})")
+            label=f"|1+L| = {sm:.2f} (Ms = {ms:.2f})")
     if result.continuous_loop is not None:
         Lc = result.continuous_loop
         ax.plot(Lc.real, Lc.imag, color="0.5", lw=0.8, ls="--", label="continuous design")
