@@ -30,7 +30,7 @@ from typing import Any
 from ..artefacts import Report
 from ..artefacts.report import LoopMetrics, PeriodicMetrics, PlantVerification, TrackingMetrics
 
-__all__ = ["report_html", "inline_svg", "shown_path"]
+__all__ = ["report_html", "inline_svg", "shown_path", "output_scale"]
 
 _STYLE = """
 *, *::before, *::after { box-sizing: border-box; }
@@ -209,13 +209,48 @@ def _loop_rows(label: str, lp: LoopMetrics | None) -> list[tuple[str, str, str]]
             (f"{where}: closed loop stable", _num(lp.closed_loop_stable), "")]
 
 
-def _tracking_rows(name: str, sc: str, v: TrackingMetrics) -> list[tuple[str, str, str]]:
+def output_scale(unit: str, per_metre: float = 1e6, shown: str = "µm") -> tuple[float, str]:
+    """How a value in the plant's output unit is shown: a length (``"m"``) times
+    ``per_metre`` in ``shown`` (µm by default), any other unit as it is.
+
+    Parameters
+    ----------
+    unit : str
+        The plant's output unit (``plant.units.output``; SI inside fts).
+    per_metre : float
+        Factor from metres to the unit a length is shown in.
+    shown : str
+        That unit's label.
+
+    Returns
+    -------
+    factor : float
+        What a value is multiplied by (1.0 for an output that is not a length).
+    label : str
+        The unit shown (``unit`` itself for an output that is not a length).
+    """
+    return (per_metre, shown) if unit == "m" else (1.0, unit)
+
+
+def _output_unit(report: Report, pv: PlantVerification) -> str:
+    """The plant's output unit: the report has no field for it, but each error gate carries
+    it (``error_within_span[...]``, in the plant's output unit); "m" without one."""
+    for c in report.checks:
+        if c.name.startswith("error_within_span[") and c.plant in (pv.name, None) and c.unit:
+            return c.unit
+    return "m"
+
+
+def _tracking_rows(name: str, sc: str, v: TrackingMetrics, unit: str = "m"
+                   ) -> list[tuple[str, str, str]]:
     label = f"tracking ({name}, {sc})"
     if v.diverged:
         return [(f"{label}: max |error|", "diverged", "")]
-    rows = [(f"{label}: max |error|", f"{_num(v.max_abs_error_m, '.4f', 1e6)} "
-             f"({_num(v.max_abs_error_pct, '.2f')} %)", "µm (% span)"),
-            (f"{label}: rms error", _num(v.rms_error_m, ".4f", 1e6), "µm"),
+    k, shown = output_scale(unit)  # the errors are in the output unit, not always m
+    digits = ".4f" if unit == "m" else ".4g"
+    rows = [(f"{label}: max |error|", f"{_num(v.max_abs_error_m, digits, k)} "
+             f"({_num(v.max_abs_error_pct, '.2f')} %)", f"{shown} (% span)"),
+            (f"{label}: rms error", _num(v.rms_error_m, digits, k), shown),
             (f"{label}: peak command", _num(v.u_peak, ".4g"), "plant input units")]
     if v.step is not None:
         s = v.step
@@ -226,14 +261,17 @@ def _tracking_rows(name: str, sc: str, v: TrackingMetrics) -> list[tuple[str, st
     return rows
 
 
-def _periodic_rows(name: str, v: PeriodicMetrics) -> list[tuple[str, str, str]]:
+def _periodic_rows(name: str, v: PeriodicMetrics, unit: str = "m"
+                   ) -> list[tuple[str, str, str]]:
     label = f"periodic ({name}, {v.revolutions} revolutions at {v.frequency_hz:.4g} Hz)"
     if v.diverged:
         return [(f"{label}: max |error|", "diverged", "")]
-    rows = [(f"{label}: steady-state max |error|", _num(v.max_abs_error_m, ".4f", 1e9), "nm"),
-            (f"{label}: steady-state rms error", _num(v.rms_error_m, ".4f", 1e9), "nm"),
-            (f"{label}: form error PV / RMS", f"{_num(v.form_error_pv_m, '.4f', 1e9)} / "
-             f"{_num(v.form_error_rms_m, '.4f', 1e9)}", "nm"),
+    k, shown = output_scale(unit, 1e9, "nm")
+    digits = ".4f" if unit == "m" else ".4g"
+    rows = [(f"{label}: steady-state max |error|", _num(v.max_abs_error_m, digits, k), shown),
+            (f"{label}: steady-state rms error", _num(v.rms_error_m, digits, k), shown),
+            (f"{label}: form error PV / RMS", f"{_num(v.form_error_pv_m, digits, k)} / "
+             f"{_num(v.form_error_rms_m, digits, k)}", shown),
             (f"{label}: converged from revolution", _num(v.converged_revolution), "")]
     if v.error_ratio is not None:
         rows.append((f"{label}: max |error| / without the repetitive controller",
@@ -241,7 +279,7 @@ def _periodic_rows(name: str, v: PeriodicMetrics) -> list[tuple[str, str, str]]:
     return rows
 
 
-def _metric_rows(pv: PlantVerification) -> list[tuple[str, str, str]]:
+def _metric_rows(pv: PlantVerification, unit: str = "m") -> list[tuple[str, str, str]]:
     m = pv.metrics
     rows = _loop_rows("loop", m.loop) + _loop_rows("continuous design", m.continuous_loop) \
         + _loop_rows("with DOB at plant input", m.dob_loop) \
@@ -255,9 +293,9 @@ def _metric_rows(pv: PlantVerification) -> list[tuple[str, str, str]]:
                  _num(m.bandwidth_hz, ".1f"), "Hz"))
     for name, by in m.tracking.items():
         for sc, v in by.items():
-            rows += _tracking_rows(name, sc, v)
+            rows += _tracking_rows(name, sc, v, unit)
     for name, pm in (m.periodic or {}).items():
-        rows += _periodic_rows(name, pm)
+        rows += _periodic_rows(name, pm, unit)
     mc = m.monte_carlo
     if mc is not None:
         rows += [(f"Monte-Carlo ({mc.samples} samples, seed {mc.seed}): stable fraction",
@@ -266,7 +304,8 @@ def _metric_rows(pv: PlantVerification) -> list[tuple[str, str, str]]:
                  ("Monte-Carlo: worst phase margin", _num(mc.phase_margin_deg.worst, ".2f"),
                   "deg"),
                  (f"Monte-Carlo: worst max |error| ({mc.tracking.scenario})",
-                  _num(mc.tracking.max_abs_error_m.worst, ".4f", 1e6), "µm")]
+                  _num(mc.tracking.max_abs_error_m.worst, ".4f" if unit == "m" else ".4g",
+                       output_scale(unit)[0]), output_scale(unit)[1])]
     return rows
 
 
@@ -276,7 +315,8 @@ def _metrics(report: Report) -> str:
         state = "passed" if pv.passed else "FAILED"
         parts.append(f"<h3>{_e(pv.name)}: {state}</h3>")
         parts.append(_table(["quantity", "value", "unit"],
-                            [[_e(a), _e(b), _e(c)] for a, b, c in _metric_rows(pv)],
+                            [[_e(a), _e(b), _e(c)]
+                             for a, b, c in _metric_rows(pv, _output_unit(report, pv))],
                             num_cols=(1,)))
     return "\n".join(parts)
 

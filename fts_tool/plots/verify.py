@@ -11,7 +11,7 @@ from ..artefacts import Report
 from ..verify.common import PlantResult, VerifyResult
 from . import new_figure
 from .bode import loop_bode
-from .html import shown_path
+from .html import output_scale, shown_path
 
 __all__ = ["verify_figures", "report_markdown", "figure_caption"]
 
@@ -56,15 +56,16 @@ def _closed_loop(result: PlantResult) -> Any:
     return fig
 
 
-def _tracking(name: str, sc: str, res: Any) -> Any:
+def _tracking(name: str, sc: str, res: Any, unit: str = "m") -> Any:
     fig = new_figure(figsize=(7, 5))
     a1, a2 = fig.subplots(2, 1, sharex=True)
-    a1.plot(res.t * 1e3, res.r * 1e6, "k--", lw=0.8, label="reference")
-    a1.plot(res.t * 1e3, res.y[0] * 1e6, lw=1, label="output")
-    a1.set_ylabel("position (µm)")
+    k, shown = output_scale(unit)  # the traces are in the plant's output unit
+    a1.plot(res.t * 1e3, res.r * k, "k--", lw=0.8, label="reference")
+    a1.plot(res.t * 1e3, res.y[0] * k, lw=1, label="output")
+    a1.set_ylabel(f"{'position' if unit == 'm' else 'output'} ({shown})")
     a1.legend(fontsize=8)
-    a2.plot(res.t * 1e3, res.error[0] * 1e6, lw=1, color="C3")
-    a2.set_ylabel("error (µm)")
+    a2.plot(res.t * 1e3, res.error[0] * k, lw=1, color="C3")
+    a2.set_ylabel(f"error ({shown})")
     a2.set_xlabel("time (ms)")
     a1.set_title(f"{name}, {sc}", fontsize=10)
     for ax in (a1, a2):
@@ -72,12 +73,13 @@ def _tracking(name: str, sc: str, res: Any) -> Any:
     return fig
 
 
-def _form_error_map(name: str, trace: Any) -> Any:
+def _form_error_map(name: str, trace: Any, unit: str = "m") -> Any:
     """The machined surface's form error y - r by angle and radius (or revolution)."""
     fm, sc = trace.form_map, trace.scenario
     fig = new_figure(figsize=(7, 4.5))
     ax = fig.subplots()
-    err = fm.error_m * 1e9
+    k, shown = output_scale(unit, 1e9, "nm")
+    err = fm.error_m * k
     steady = err[-sc.steady_revolutions:]
     lim = float(np.nanmax(np.abs(steady))) if np.any(np.isfinite(steady)) else 1.0
     lim = lim if lim > 0 else 1.0
@@ -87,23 +89,24 @@ def _form_error_map(name: str, trace: Any) -> Any:
         rows, label = fm.revolution.astype(float), "revolution"
     mesh = ax.pcolormesh(np.degrees(fm.angle_rad), rows, err, cmap="RdBu_r", vmin=-lim,
                          vmax=lim, shading="nearest")
-    fig.colorbar(mesh, ax=ax, label="form error y − r (nm)")
+    fig.colorbar(mesh, ax=ax, label=f"form error y − r ({shown})")
     ax.set_xlabel("angle (deg)")
     ax.set_ylabel(label)
     ax.set_title(f"{name}: form error of the machined surface\n(colour clipped at "
-                 f"±{lim:.3g} nm, the steady state's largest)", fontsize=9)
+                 f"±{lim:.3g} {shown}, the steady state's largest)", fontsize=9)
     return fig
 
 
-def _convergence(traces: dict[str, Any]) -> Any:
+def _convergence(traces: dict[str, Any], unit: str = "m") -> Any:
     """max |error| of every revolution, each configuration."""
     fig = new_figure(figsize=(7, 4))
     ax = fig.subplots()
+    k, shown = output_scale(unit, 1e9, "nm")
     for name, tr in traces.items():
         per = tr.per_revolution_max_m
-        ax.semilogy(np.arange(1, per.size + 1), per * 1e9, marker=".", lw=1, label=name)
+        ax.semilogy(np.arange(1, per.size + 1), per * k, marker=".", lw=1, label=name)
     ax.set_xlabel("revolution")
-    ax.set_ylabel("max |error| per revolution (nm)")
+    ax.set_ylabel(f"max |error| per revolution ({shown})")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
     return fig
@@ -117,12 +120,15 @@ def _plant_figures(result: PlantResult, prefix: str, label: str) -> dict[str, An
         for sc, res in by_scenario.items():
             if res.diverged[0]:
                 continue  # nothing to draw past the divergence; the report says so
-            figs[f"{prefix}tracking_{name.replace('+', '_')}_{sc}"] = _tracking(name, sc, res)
+            figs[f"{prefix}tracking_{name.replace('+', '_')}_{sc}"] = _tracking(
+                name, sc, res, result.output_unit)
     if result.periodic:
-        figs[f"{prefix}periodic_convergence"] = _convergence(result.periodic)
+        figs[f"{prefix}periodic_convergence"] = _convergence(result.periodic,
+                                                             result.output_unit)
         for name, tr in result.periodic.items():
             if not tr.result.diverged[0]:
-                figs[f"{prefix}form_error_{name.replace('+', '_')}"] = _form_error_map(name, tr)
+                figs[f"{prefix}form_error_{name.replace('+', '_')}"] = _form_error_map(
+                    name, tr, result.output_unit)
     return figs
 
 
@@ -171,11 +177,13 @@ def figure_caption(name: str) -> str:
         config, _, scenario = rest.removeprefix("tracking_").rpartition("_")
         return (f"{plant}Simulated tracking of the {_SCENARIO_WORDS.get(scenario, scenario)} "
                 f"scenario with {_configuration(config)}: reference and output (top), "
-                "tracking error (bottom), in µm over ms.")
+                "tracking error (bottom), over ms, in µm for a length output (else in the "
+                "plant's output unit).")
     if rest.startswith("form_error_"):
         config = _configuration(rest.removeprefix("form_error_"))
         return (f"{plant}Form error y - r of the machined surface with {config}, by angle and "
-                "radius (or revolution), in nm.")
+                "radius (or revolution), in nm for a length output (else in the plant's "
+                "output unit).")
     return name
 
 

@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import re
+
+import numpy as np
+import pytest
 
 from fts_tool.artefacts import parse_artefact
-from fts_tool.plots.verify import _nyquist
+from fts_tool.plots.html import report_html
+from fts_tool.plots.verify import _nyquist, verify_figures
 
 TAU = 0.01  # s
 GAIN = 2.0  # K/W
@@ -30,6 +35,44 @@ def _thermal():
     return check(plant, c, Requirements(), VerifyOptions(
         scenarios=("sine",), frequency_hz=F_HZ, amplitude=AMP, hysteresis=0.0,
         saturation=0.0, duration_s=0.5))
+
+
+# --- tracking figures and rows in the plant's output unit ----------------------------------
+
+def test_tracking_figure_in_the_output_unit():
+    res = _thermal()
+    assert res.plants[0].output_unit == "K"
+    fig = verify_figures(res)["tracking_pid_sine"]
+    top, bottom = fig.axes
+    assert top.get_ylabel() == "output (K)" and bottom.get_ylabel() == "error (K)"
+    trace = res.traces["pid"]["sine"]
+    np.testing.assert_array_equal(top.lines[0].get_ydata(), trace.r)  # not scaled by 1e6
+    assert np.max(np.abs(top.lines[0].get_ydata())) == pytest.approx(AMP, rel=1e-3)
+
+
+def test_tracking_rows_in_the_output_unit():
+    res = _thermal()
+    page = report_html(res.artefact, {})
+    row = re.search(r"<td>tracking \(pid, sine\): max \|error\|</td><td[^>]*>([^<]*)</td>"
+                    r"<td>([^<]*)</td>", page)
+    assert row is not None
+    value, unit = row.groups()
+    assert unit == "K (% span)"
+    # steady state: |S(j w)| A with S = 1/(1 + L) = (tau s + 1)/(tau s + 1 + 2) (closed form)
+    wt = 2 * np.pi * F_HZ * TAU
+    expected = AMP * np.hypot(1, wt) / np.hypot(1 + GAIN, wt)
+    assert float(value.split()[0]) == pytest.approx(expected, rel=0.02)
+
+
+def test_length_output_stays_in_micrometres():
+    from fts_tool.artefacts.report import TrackingMetrics
+    from fts_tool.plots.html import _tracking_rows
+
+    t = TrackingMetrics(max_abs_error_m=2e-6, max_abs_error_pct=10.0, rms_error_m=1e-6,
+                        u_peak=1.0)
+    rows = _tracking_rows("pid", "sine", t)
+    assert rows[0][1].startswith("2.0000 ") and rows[0][2] == "µm (% span)"
+    assert rows[1][1:] == ("1.0000", "µm")
 
 
 # --- Nyquist with a loop through -1 -----------------------------------------------------------
