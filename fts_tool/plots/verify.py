@@ -217,38 +217,62 @@ def verify_figures(result: VerifyResult, *, absolute_paths: bool = False,
     return figs
 
 
-def report_markdown(report: Report, figure_files: list[str]) -> str:
+def _md_cell(value: Any, show: Any) -> str:
+    """A table cell: None as ``none`` (as the HTML report), paths shown by ``show`` (None:
+    as given), ``|`` escaped and the text on one line, so no value can break the table."""
+    text = "none" if value is None else str(value)
+    if show is not None:
+        text = show(text)
+    return " ".join(text.replace("|", "\\|").split())
+
+
+def report_markdown(report: Report, figure_files: list[str], *, absolute_paths: bool = False,
+                    cwd: str | os.PathLike[str] | None = None) -> str:
     """``report.md``: the checks table, the warnings and the figures.
 
     Parameters
     ----------
     report : Report
-        The verification report: its loop settings, checks (``inf`` for a None value), block
-        stability and warnings are listed.
+        The verification report: its loop settings, checks (``none`` for a None value:
+        infinite or not measurable), block stability and warnings are listed.
     figure_files : list of str
         File names of the figures, relative to the report's directory; each is embedded as an
         image whose alt text is the name without its extension.
+    absolute_paths : bool
+        Show paths (plant names that are file paths, paths in warnings) as the report records
+        them; by default an absolute path is shown relative to ``cwd`` (``…/name`` outside
+        it), as :func:`fts_tool.plots.html.report_html` shows them.
+    cwd : str or os.PathLike, optional
+        The directory paths are shown relative to (default: the working directory).
 
     Returns
     -------
     str
         The Markdown document, ending with a newline.
     """
+    from .html import _PathPolicy
+
+    show = None if absolute_paths else _PathPolicy(cwd)
+
+    def cell(value: Any) -> str:
+        return _md_cell(value, show)
+
     lines = ["# fts verify report", "", f"**{'PASSED' if report.passed else 'FAILED'}**", "",
              f"Loop: {report.settings.loop}, {report.settings.sample_rate_hz} Hz, "
              f"{report.settings.computation_delay_samples} sample(s) of computation delay.", "",
              "| plant | check | kind | value | limit | unit | result |",
              "|---|---|---|---|---|---|---|"]
     for c in report.checks:
-        lines.append(f"| {c.plant or ''} | {c.name} | {c.kind} | "
-                     f"{c.value if c.value is not None else 'inf'} | {c.limit} | "
-                     f"{c.unit} | {'pass' if c.passed else '**FAIL**'} |")
+        lines.append(f"| {cell(c.plant or '')} | {cell(c.name)} | {cell(c.kind)} | "
+                     f"{cell(c.value)} | {cell(c.limit)} | "
+                     f"{cell(c.unit)} | {'pass' if c.passed else '**FAIL**'} |")
     if report.blocks:
         lines += ["", "| block | stable | max pole | note |", "|---|---|---|---|"]
-        lines += [f"| {b.name} | {b.stable} | {b.max_pole_magnitude} | {b.note or ''} |"
-                  for b in report.blocks]
+        lines += [f"| {cell(b.name)} | {cell(b.stable)} | {cell(b.max_pole_magnitude)} | "
+                  f"{cell(b.note or '')} |" for b in report.blocks]
     if report.warnings:
-        lines += ["", "Warnings:", ""] + [f"- {x}" for x in report.warnings]
+        lines += ["", "Warnings:", ""] + [
+            f"- {show(x) if show is not None else x}" for x in report.warnings]
     lines.append("")
     for name in figure_files:
         lines += [f"![{name.rsplit('.', 1)[0]}]({name})", ""]

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 import re
 
 import numpy as np
 import pytest
 
-from fts_tool.artefacts import parse_artefact
+from fts_tool.artefacts import Check, parse_artefact
 from fts_tool.plots.html import report_html
-from fts_tool.plots.verify import _nyquist, verify_figures
+from fts_tool.plots.verify import _nyquist, report_markdown, verify_figures
+
+from ..verify.test_report import V2
 
 TAU = 0.01  # s
 GAIN = 2.0  # K/W
@@ -83,3 +86,42 @@ def test_nyquist_with_a_zero_stability_margin():
     fig = _nyquist(pr)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert "|1+L| = 0.00 (Ms = inf)" in labels
+
+
+# --- report.md: paths, none, escaped pipes -----------------------------------------------------
+
+def _md_report(plant: str, value=None):
+    r = parse_artefact(V2, "report")
+    checks = [Check(name="bandwidth_hz", value=value, limit=500.0, unit="Hz", passed=False,
+                    plant=plant)]
+    return r.model_copy(update={"checks": checks})
+
+
+def _row(md: str) -> list[str]:
+    line = next(x for x in md.splitlines() if "bandwidth_hz" in x)
+    # split on the table's own pipes, not on escaped ones
+    return [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+
+
+def test_markdown_shows_plant_paths_relative(tmp_path):
+    md = report_markdown(_md_report(os.path.join(str(tmp_path), "sub", "plant.json")), [],
+                         cwd=tmp_path)
+    assert _row(md)[0] == os.path.join("sub", "plant.json")
+    assert str(tmp_path) not in md
+    md = report_markdown(_md_report("/elsewhere/x/plant.json"), [], cwd=tmp_path)
+    assert _row(md)[0] == "…/plant.json"
+    keep = report_markdown(_md_report("/elsewhere/x/plant.json"), [], cwd=tmp_path,
+                           absolute_paths=True)
+    assert _row(keep)[0] == "/elsewhere/x/plant.json"
+
+
+def test_markdown_none_value_as_the_html_shows_it():
+    row = _row(report_markdown(_md_report("p"), []))
+    assert row[3] == "none"  # not "inf": a None is infinite or not measurable
+
+
+def test_markdown_escapes_pipes():
+    md = report_markdown(_md_report("a|b", value=1.0), [])
+    row = _row(md)
+    assert len(row) == 7
+    assert row[0] == r"a\|b"
