@@ -24,9 +24,10 @@ def fe_figures(fe: FeResult) -> dict[str, Any]:
     Returns
     -------
     dict of str to matplotlib.figure.Figure
-        ``"fe_mesh"``: the triangulation in mm; ``"fe_mode1"``: the mesh deformed by the first
-        mode shape (scaled to 8 % of the mesh's extent), coloured by the normalised
-        displacement magnitude.
+        ``"fe_mesh"``: the triangulation in mm, titled with its vertex count, its P2 node
+        count (vertices and mid-side nodes: one per edge) and its triangle count;
+        ``"fe_mode1"``: the mesh deformed by the first mode shape (scaled to 8 % of the mesh's
+        extent), coloured by the normalised displacement magnitude.
     """
     prepare_matplotlib()
     from matplotlib.tri import Triangulation
@@ -38,8 +39,10 @@ def fe_figures(fe: FeResult) -> dict[str, Any]:
     ax = mesh_fig.subplots()
     ax.triplot(tri, lw=0.15, color="k")
     ax.set_aspect("equal")
-    ax.set_title(f"FE mesh: {fe.nodes} nodes, {fe.triangles} P2 triangles ({fe.plane})",
-                 fontsize=10)
+    # fe.nodes counts the vertices; a P2 mesh also has a mid-side node on every edge
+    edges = np.unique(np.sort(np.hstack([t[[0, 1]], t[[1, 2]], t[[2, 0]]]), axis=0), axis=1)
+    ax.set_title(f"FE mesh: {fe.nodes} vertices, {fe.nodes + edges.shape[1]} P2 nodes, "
+                 f"{fe.triangles} P2 triangles ({fe.plane})", fontsize=10)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     u = fe.mode_shape
@@ -52,4 +55,5 @@ def fe_figures(fe: FeResult) -> dict[str, Any]:
     ax.set_aspect("equal")
     ax.set_title(f"FE mode 1: {fe.f1_hz:.0f} Hz (mode 2: {fe.f2_hz:.0f} Hz)", fontsize=10)
     ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
     return {"fe_mesh": mesh_fig, "fe_mode1": mode_fig}

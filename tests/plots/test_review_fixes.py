@@ -125,3 +125,27 @@ def test_markdown_escapes_pipes():
     row = _row(md)
     assert len(row) == 7
     assert row[0] == r"a\|b"
+
+
+# --- FE figures: the mode shape's y axis, the P2 node count --------------------------------
+
+def _unit_square_fe():
+    from fts_tool.mechanism.fe import FeResult
+
+    # two triangles on a 1 mm square: 4 vertices, 5 edges -> 4 + 5 = 9 P2 nodes
+    p = np.array([[0.0, 1e-3, 1e-3, 0.0], [0.0, 0.0, 1e-3, 1e-3]])
+    t = np.array([[0, 0], [1, 2], [2, 3]])
+    u = np.array([[0.0, 1.0, 1.0, 0.0], [0.0, 0.0, 0.5, 0.5]])
+    return FeResult(k_in_n_per_m=1.0, k_out_n_per_m=1.0, amplification=1.0, f1_hz=1000.0,
+                    f2_hz=2000.0, max_von_mises_pa=1.0, max_von_mises_at="x", nodes=4,
+                    triangles=2, plane="stress", seconds=0.0, mesh=(p, t), mode_shape=u)
+
+
+def test_fe_figures_label_and_count():
+    from fts_tool.plots.fe import fe_figures
+
+    figs = fe_figures(_unit_square_fe())
+    mode = figs["fe_mode1"].axes[0]
+    assert mode.get_xlabel() == "x (mm)" and mode.get_ylabel() == "y (mm)"
+    title = figs["fe_mesh"].axes[0].get_title()
+    assert "4 vertices" in title and "9 P2 nodes" in title and "2 P2 triangles" in title
