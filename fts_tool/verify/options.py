@@ -124,7 +124,7 @@ def validate_options(opts: VerifyOptions) -> None:
 def _periodic_checks(opts: VerifyOptions) -> list[tuple[bool, str, str]]:
     """The periodic scenario's options (issue 26)."""
     hz = opts.spindle_hz
-    # given as spindle_hz from Python and as --spindle-rpm (/ 60) from the CLI: show both
+    # given as spindle_hz from Python and in rpm (/ 60) from the CLI: show both
     spindle = (f"{hz:g} Hz ({60 * hz:g} rpm)"
                if isinstance(hz, int | float) and not isinstance(hz, bool) else _show(hz))
     return [
