@@ -11,7 +11,7 @@ from ..artefacts import Report
 from ..verify.common import PlantResult, VerifyResult
 from . import new_figure
 from .bode import loop_bode
-from .html import shown_path
+from .html import output_scale, shown_path
 
 __all__ = ["verify_figures", "report_markdown", "figure_caption"]
 
@@ -23,8 +23,9 @@ def _nyquist(result: PlantResult) -> Any:
     t = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(t), np.sin(t), color="0.6", lw=0.8, label="unit circle")
     sm = m.stability_margin
+    ms = 1 / sm if sm > 0 else np.inf  # a loop through -1 (sm = 0): Ms is infinite
     ax.plot(-1 + sm * np.cos(t), sm * np.sin(t), "r--", lw=0.8,
-            label=f"|1+L| = {sm:.2f} (Ms = {1 / sm:.2f})")
+            label=f"|1+L| = {sm:.2f} (Ms = {ms:.2f})")
     if result.continuous_loop is not None:
         Lc = result.continuous_loop
         ax.plot(Lc.real, Lc.imag, color="0.5", lw=0.8, ls="--", label="continuous design")
@@ -55,15 +56,16 @@ def _closed_loop(result: PlantResult) -> Any:
     return fig
 
 
-def _tracking(name: str, sc: str, res: Any) -> Any:
+def _tracking(name: str, sc: str, res: Any, unit: str = "m") -> Any:
     fig = new_figure(figsize=(7, 5))
     a1, a2 = fig.subplots(2, 1, sharex=True)
-    a1.plot(res.t * 1e3, res.r * 1e6, "k--", lw=0.8, label="reference")
-    a1.plot(res.t * 1e3, res.y[0] * 1e6, lw=1, label="output")
-    a1.set_ylabel("position (µm)")
+    k, shown = output_scale(unit)  # the traces are in the plant's output unit
+    a1.plot(res.t * 1e3, res.r * k, "k--", lw=0.8, label="reference")
+    a1.plot(res.t * 1e3, res.y[0] * k, lw=1, label="output")
+    a1.set_ylabel(f"{'position' if unit == 'm' else 'output'} ({shown})")
     a1.legend(fontsize=8)
-    a2.plot(res.t * 1e3, res.error[0] * 1e6, lw=1, color="C3")
-    a2.set_ylabel("error (µm)")
+    a2.plot(res.t * 1e3, res.error[0] * k, lw=1, color="C3")
+    a2.set_ylabel(f"error ({shown})")
     a2.set_xlabel("time (ms)")
     a1.set_title(f"{name}, {sc}", fontsize=10)
     for ax in (a1, a2):
@@ -71,12 +73,13 @@ def _tracking(name: str, sc: str, res: Any) -> Any:
     return fig
 
 
-def _form_error_map(name: str, trace: Any) -> Any:
+def _form_error_map(name: str, trace: Any, unit: str = "m") -> Any:
     """The machined surface's form error y - r by angle and radius (or revolution)."""
     fm, sc = trace.form_map, trace.scenario
     fig = new_figure(figsize=(7, 4.5))
     ax = fig.subplots()
-    err = fm.error_m * 1e9
+    k, shown = output_scale(unit, 1e9, "nm")
+    err = fm.error_m * k
     steady = err[-sc.steady_revolutions:]
     lim = float(np.nanmax(np.abs(steady))) if np.any(np.isfinite(steady)) else 1.0
     lim = lim if lim > 0 else 1.0
@@ -86,23 +89,24 @@ def _form_error_map(name: str, trace: Any) -> Any:
         rows, label = fm.revolution.astype(float), "revolution"
     mesh = ax.pcolormesh(np.degrees(fm.angle_rad), rows, err, cmap="RdBu_r", vmin=-lim,
                          vmax=lim, shading="nearest")
-    fig.colorbar(mesh, ax=ax, label="form error y − r (nm)")
+    fig.colorbar(mesh, ax=ax, label=f"form error y − r ({shown})")
     ax.set_xlabel("angle (deg)")
     ax.set_ylabel(label)
     ax.set_title(f"{name}: form error of the machined surface\n(colour clipped at "
-                 f"±{lim:.3g} nm, the steady state's largest)", fontsize=9)
+                 f"±{lim:.3g} {shown}, the steady state's largest)", fontsize=9)
     return fig
 
 
-def _convergence(traces: dict[str, Any]) -> Any:
+def _convergence(traces: dict[str, Any], unit: str = "m") -> Any:
     """max |error| of every revolution, each configuration."""
     fig = new_figure(figsize=(7, 4))
     ax = fig.subplots()
+    k, shown = output_scale(unit, 1e9, "nm")
     for name, tr in traces.items():
         per = tr.per_revolution_max_m
-        ax.semilogy(np.arange(1, per.size + 1), per * 1e9, marker=".", lw=1, label=name)
+        ax.semilogy(np.arange(1, per.size + 1), per * k, marker=".", lw=1, label=name)
     ax.set_xlabel("revolution")
-    ax.set_ylabel("max |error| per revolution (nm)")
+    ax.set_ylabel(f"max |error| per revolution ({shown})")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=8)
     return fig
@@ -116,12 +120,15 @@ def _plant_figures(result: PlantResult, prefix: str, label: str) -> dict[str, An
         for sc, res in by_scenario.items():
             if res.diverged[0]:
                 continue  # nothing to draw past the divergence; the report says so
-            figs[f"{prefix}tracking_{name.replace('+', '_')}_{sc}"] = _tracking(name, sc, res)
+            figs[f"{prefix}tracking_{name.replace('+', '_')}_{sc}"] = _tracking(
+                name, sc, res, result.output_unit)
     if result.periodic:
-        figs[f"{prefix}periodic_convergence"] = _convergence(result.periodic)
+        figs[f"{prefix}periodic_convergence"] = _convergence(result.periodic,
+                                                             result.output_unit)
         for name, tr in result.periodic.items():
             if not tr.result.diverged[0]:
-                figs[f"{prefix}form_error_{name.replace('+', '_')}"] = _form_error_map(name, tr)
+                figs[f"{prefix}form_error_{name.replace('+', '_')}"] = _form_error_map(
+                    name, tr, result.output_unit)
     return figs
 
 
@@ -170,11 +177,13 @@ def figure_caption(name: str) -> str:
         config, _, scenario = rest.removeprefix("tracking_").rpartition("_")
         return (f"{plant}Simulated tracking of the {_SCENARIO_WORDS.get(scenario, scenario)} "
                 f"scenario with {_configuration(config)}: reference and output (top), "
-                "tracking error (bottom), in µm over ms.")
+                "tracking error (bottom), over ms, in µm for a length output (else in the "
+                "plant's output unit).")
     if rest.startswith("form_error_"):
         config = _configuration(rest.removeprefix("form_error_"))
         return (f"{plant}Form error y - r of the machined surface with {config}, by angle and "
-                "radius (or revolution), in nm.")
+                "radius (or revolution), in nm for a length output (else in the plant's "
+                "output unit).")
     return name
 
 
@@ -208,38 +217,62 @@ def verify_figures(result: VerifyResult, *, absolute_paths: bool = False,
     return figs
 
 
-def report_markdown(report: Report, figure_files: list[str]) -> str:
+def _md_cell(value: Any, show: Any) -> str:
+    """A table cell: None as ``none`` (as the HTML report), paths shown by ``show`` (None:
+    as given), ``|`` escaped and the text on one line, so no value can break the table."""
+    text = "none" if value is None else str(value)
+    if show is not None:
+        text = show(text)
+    return " ".join(text.replace("|", "\\|").split())
+
+
+def report_markdown(report: Report, figure_files: list[str], *, absolute_paths: bool = False,
+                    cwd: str | os.PathLike[str] | None = None) -> str:
     """``report.md``: the checks table, the warnings and the figures.
 
     Parameters
     ----------
     report : Report
-        The verification report: its loop settings, checks (``inf`` for a None value), block
-        stability and warnings are listed.
+        The verification report: its loop settings, checks (``none`` for a None value:
+        infinite or not measurable), block stability and warnings are listed.
     figure_files : list of str
         File names of the figures, relative to the report's directory; each is embedded as an
         image whose alt text is the name without its extension.
+    absolute_paths : bool
+        Show paths (plant names that are file paths, paths in warnings) as the report records
+        them; by default an absolute path is shown relative to ``cwd`` (``…/name`` outside
+        it), as :func:`fts_tool.plots.html.report_html` shows them.
+    cwd : str or os.PathLike, optional
+        The directory paths are shown relative to (default: the working directory).
 
     Returns
     -------
     str
         The Markdown document, ending with a newline.
     """
+    from .html import _PathPolicy
+
+    show = None if absolute_paths else _PathPolicy(cwd)
+
+    def cell(value: Any) -> str:
+        return _md_cell(value, show)
+
     lines = ["# fts verify report", "", f"**{'PASSED' if report.passed else 'FAILED'}**", "",
              f"Loop: {report.settings.loop}, {report.settings.sample_rate_hz} Hz, "
              f"{report.settings.computation_delay_samples} sample(s) of computation delay.", "",
              "| plant | check | kind | value | limit | unit | result |",
              "|---|---|---|---|---|---|---|"]
     for c in report.checks:
-        lines.append(f"| {c.plant or ''} | {c.name} | {c.kind} | "
-                     f"{c.value if c.value is not None else 'inf'} | {c.limit} | "
-                     f"{c.unit} | {'pass' if c.passed else '**FAIL**'} |")
+        lines.append(f"| {cell(c.plant or '')} | {cell(c.name)} | {cell(c.kind)} | "
+                     f"{cell(c.value)} | {cell(c.limit)} | "
+                     f"{cell(c.unit)} | {'pass' if c.passed else '**FAIL**'} |")
     if report.blocks:
         lines += ["", "| block | stable | max pole | note |", "|---|---|---|---|"]
-        lines += [f"| {b.name} | {b.stable} | {b.max_pole_magnitude} | {b.note or ''} |"
-                  for b in report.blocks]
+        lines += [f"| {cell(b.name)} | {cell(b.stable)} | {cell(b.max_pole_magnitude)} | "
+                  f"{cell(b.note or '')} |" for b in report.blocks]
     if report.warnings:
-        lines += ["", "Warnings:", ""] + [f"- {x}" for x in report.warnings]
+        lines += ["", "Warnings:", ""] + [
+            f"- {show(x) if show is not None else x}" for x in report.warnings]
     lines.append("")
     for name in figure_files:
         lines += [f"![{name.rsplit('.', 1)[0]}]({name})", ""]

@@ -197,7 +197,7 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
     fa = analyse_feedback(plant, c, loop, opts, name)
     spec_fc = c.specs.crossover_hz if isinstance(c.specs, PidSpecs) else None
     opts, notes = scenario_options(plant, opts, spec_fc or None)
-    warnings = list(fa.warnings) + notes
+    warnings = list(notes)
     run = periodic = None
     others = replace(opts, scenarios=tuple(s for s in opts.scenarios if s != PERIODIC))
     if opts.use_frf or plant.model is None:
@@ -225,7 +225,8 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         saturation=ran.saturation, hysteresis=ran.hysteresis)
     result = PlantResult(name, fa.omega, fa.loop, fa.margins, fa.closed,
                          run.traces if run else {}, fa.continuous_omega, fa.continuous_loop,
-                         periodic=periodic.traces if periodic else {})
+                         periodic=periodic.traces if periodic else {},
+                         output_unit=plant.units.output)
     spans = dict(run.spans) if run else {}
     if periodic:
         spans[PERIODIC] = next(iter(periodic.traces.values())).scenario.span
@@ -247,12 +248,14 @@ def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
         tracking={"iff+pi": ia.tracking}, monte_carlo=mc, damping=ia.damping,
         damping_loop_stable=ia.damping_loop_stable, iff_min_actuator_gain=ia.min_actuator_gain)
     settings: dict[str, object] = dict(
-        saturation=ia.saturation, hysteresis=hysteresis_settings(opts, ia.hysteresis, None),
+        saturation=ia.saturation,
+        hysteresis=hysteresis_settings(opts, ia.hysteresis, ia.input_half_span),
         iff_inner_rate_hz=loop.sample_rate_hz * iff_oversampling(c, ia.fp,
                                                                  loop.sample_rate_hz),
         damped_dc_gain=ia.damped_dc_gain)
     result = PlantResult(name, ia.omega, ia.loop, ia.margins, ia.closed,
-                         {"iff+pi": ia.traces}, ia.continuous_omega, ia.continuous_loop)
+                         {"iff+pi": ia.traces}, ia.continuous_omega, ia.continuous_loop,
+                         output_unit=plant.units.output)
     return _PlantRun(name, metrics, ia.spans, settings, result, warnings, req, opts,
                      plant.units.output)
 
@@ -268,7 +271,7 @@ def _assemble(runs: list[_PlantRun], c: Controller, req: Requirements, opts: Ver
     for r in runs:
         own = plant_checks(r.requirements, r.metrics, r.spans, r.name, r.unit) + \
             periodic_checks(r.requirements, r.metrics.periodic, r.spans.get(PERIODIC),
-                            r.name) + repetitive_checks(
+                            r.name, r.unit) + repetitive_checks(
                 r.metrics.repetitive, c.repetitive.margin if c.repetitive else None, r.name)
         checks += own
         plants.append(PlantVerification(name=r.name, passed=all(ch.passed for ch in own),
