@@ -309,7 +309,9 @@ def refine(problem: Problem, start: Evaluation, objective: str = "integral", *,
     Stage
         The final evaluation, the iterations (each polish counts one), 0 grid refinements,
         the wall-clock time (s), the status ``"local optimum"`` (trust region below 1e-3) or
-        ``"stopped"`` (iteration limit or stalls), and no solver iteration count.
+        ``"stopped"`` (iteration limit or stalls), no solver iteration count, and the solvers
+        that ran: ``"HIGHS"`` (the subproblems, :func:`~fts_tool.tuning.solver.solve_small_lp`)
+        or ``"HIGHS+SLSQP"`` (with the polish, the integral objective).
     """
     t0 = time.perf_counter()  # reported as the stage's solve time, never a stopping rule
     cur = start
@@ -348,5 +350,7 @@ def refine(problem: Problem, start: Evaluation, objective: str = "integral", *,
             its += 1
             if cur.rho[problem.structure.integral_index] < before * (1 + 1e-4):
                 break
+    # the record names what solved this stage, not the LP stage's Clarabel (Stage's default)
+    solver = "HIGHS+SLSQP" if objective == "integral" else "HIGHS"
     return Stage(cur, its, 0, time.perf_counter() - t0, "local optimum" if delta <= 1e-3
-                 else "stopped", None)
+                 else "stopped", None, solver)
