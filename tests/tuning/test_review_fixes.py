@@ -45,3 +45,64 @@ def test_refine_stage_names_the_solvers_that_ran(objective, solver):
     start = lp_stage(problem)
     stage = refine(problem, start.evaluation, objective, max_iterations=3)
     assert stage.solver == solver
+
+
+def _custom(blocks):
+    """A hand-written custom controller whose discrete blocks are all a gain of 1."""
+    from fts_tool.artefacts import Controller
+
+    one = {"num": [1.0], "den": [1.0], "sos": [[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]]}
+    return Controller.model_validate({
+        "schema": "fts.controller/4", "feedback": {"num": [1.0], "den": [1.0]},
+        "discrete": {"sample_rate_hz": 1000.0, "method": "tustin",
+                     "blocks": {name: one for name in blocks}}})
+
+
+def test_repetitive_c_without_a_repetitive_design_is_an_input_error():
+    """Finding 2: an AssertionError before."""
+    from fts_tool.tuning.export_c import repetitive_c
+
+    with pytest.raises(InputError, match="repetitive"):
+        repetitive_c(_custom(["feedback"]))
+
+
+@pytest.mark.parametrize("guard", ["1ST_HEADER", "MY-HEADER_H", "", "A B", "CTRL_H\n#x"])
+def test_c_header_guard_must_be_a_c_identifier(guard):
+    """Finding 2: the guard was pasted into '#ifndef' as given."""
+    from fts_tool.tuning.export_c import controller_c_header
+
+    with pytest.raises(InputError, match=r"guard.*C identifier") as err:
+        controller_c_header(_custom(["feedback"]), guard=guard)
+    assert "\n" not in str(err.value)
+
+
+def test_c_header_accepts_a_valid_guard():
+    from fts_tool.tuning.export_c import controller_c_header
+
+    text = controller_c_header(_custom(["feedback"]), guard="_My_Ctrl2_H")
+    assert "#ifndef _My_Ctrl2_H\n#define _My_Ctrl2_H\n" in text
+
+
+@pytest.mark.parametrize("names, clash", [
+    (["feedback", "dob-q", "dob_q"], "dob-q.*dob_q"),
+    (["feedback", "Feedback"], "Feedback.*feedback|feedback.*Feedback"),
+    (["feedback", "sos"], "sos"),  # fts_sos_step() is the shared cascade step
+])
+def test_c_header_refuses_block_names_that_become_one_c_name(names, clash):
+    """Finding 2: 'dob-q' and 'dob_q' both became FTS_DOB_Q_NSEC, fts_dob_q_sos, ... (a
+    header that does not compile); so did names differing in case, and a block 'sos' gave a
+    second fts_sos_step()."""
+    from fts_tool.tuning.export_c import controller_c_header
+
+    with pytest.raises(InputError, match=clash):
+        controller_c_header(_custom(names))
+
+
+def test_c_header_of_the_real_block_names_is_unchanged():
+    """The names tune writes (PID with DOB and feedforward; IFF) stay distinct."""
+    from fts_tool.tuning.export_c import controller_c_header
+
+    text = controller_c_header(_custom(["feedback", "dob_q", "dob_q_inverse_plant",
+                                        "feedforward", "iff"]))
+    for name in ("DOB_Q", "DOB_Q_INVERSE_PLANT", "FEEDFORWARD", "IFF", "FEEDBACK"):
+        assert text.count(f"#define FTS_{name}_NSEC ") == 1
