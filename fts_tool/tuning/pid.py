@@ -107,7 +107,8 @@ class PidOptions:
     or "laguerre" (``laguerre_order`` terms, pole ``laguerre_pole_hz``, default the
     crossover); fixed filters: notches at ``notch_hz`` and, with ``auto_notch``, at the first
     plant's lightly damped modes above the crossover (width ``notch_width``, the notch pole
-    damping), a Butterworth roll-off at ``lowpass_hz`` of ``lowpass_order``.
+    damping, in (0, 2] and above the damping of every mode notched), a Butterworth roll-off
+    at ``lowpass_hz`` of ``lowpass_order``.
 
     Design: ``method`` "refine" (default: the LP, then the refinement on the true specs) or
     "lp" (the paper's: Eq. 11 in full on every plant, so each loop crosses l2 at its own
@@ -297,6 +298,8 @@ def _validate(o: PidOptions, n: int) -> None:
          f"{', '.join(f'{f:g}' for f in o.notch_hz)} Hz"),
         (cutoff(o.lowpass_hz), "lowpass_hz", f"expected a roll-off frequency above 0 and below "
          f"the Nyquist frequency {fs / 2:g} Hz, found {o.lowpass_hz} Hz"),
+        (0.0 < o.notch_width <= 2.0, "notch_width", f"expected a notch width (the notch "
+         f"poles' damping) in (0, 2], found {o.notch_width}"),
         (o.controller_gain_above_hz is None or 0 < o.controller_gain_above_hz < np.inf,
          "controller_gain_above_hz", f"expected a positive frequency, found "
          f"{o.controller_gain_above_hz} Hz"),
@@ -618,7 +621,10 @@ def _with_structure_hint(err: InfeasibleError, plants: list[Plant], problem: Pro
     if (o.auto_notch or o.notch_hz or o.lowpass_hz or o.structure != "pid"
             or model is None or dp.specs.crossover_hz is None):
         return err
-    modes = auto_notches(model, dp.specs.crossover_hz, o.notch_width)
+    try:
+        modes = auto_notches(model, dp.specs.crossover_hz, o.notch_width)
+    except InputError:  # a notch_width given without notches, too narrow for the modes:
+        return err  # no hint, rather than an InputError in place of the infeasibility
     if not modes:
         return err
     at = ", ".join(f"{f.frequency_hz:.4g}" for f in modes)

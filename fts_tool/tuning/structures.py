@@ -151,8 +151,9 @@ def auto_notches(model: Tf, above_hz: float, zeta_pole: float = 0.5, max_zeta: f
     Raises
     ------
     InputError
-        From :func:`notch`, when a qualifying mode's damping is not below ``zeta_pole``
-        (only possible with ``zeta_pole <= max_zeta``).
+        A qualifying mode's damping is not below ``zeta_pole`` (only possible with
+        ``zeta_pole <= max_zeta``; named ``${notch_width}``), or ``zeta_pole`` above 2
+        (:func:`notch`).
     """
     out: list[Filter] = []
     poles = sorted((p for p in model.poles if p.imag > 0), key=abs)
@@ -160,6 +161,11 @@ def auto_notches(model: Tf, above_hz: float, zeta_pole: float = 0.5, max_zeta: f
         wn = abs(p)
         zeta = -p.real / wn
         if zeta < max_zeta and wn / (2 * np.pi) > above_hz and len(out) < max_count:
+            if not zeta < zeta_pole:
+                # said here, about the mode, not as notch()'s dampings the user never gave
+                raise InputError(f"expected a notch width above the damping {zeta:.3g} of the "
+                                 f"plant's mode at {wn / (2 * np.pi):.4g} Hz that ${{auto_notch}} "
+                                 f"notches, found {zeta_pole:g}", where="${notch_width}")
             out.append(notch(wn / (2 * np.pi), max(zeta, 0.0), zeta_pole, placed="auto"))
     return out
 

@@ -106,3 +106,45 @@ def test_c_header_of_the_real_block_names_is_unchanged():
                                         "feedforward", "iff"]))
     for name in ("DOB_Q", "DOB_Q_INVERSE_PLANT", "FEEDFORWARD", "IFF", "FEEDBACK"):
         assert text.count(f"#define FTS_{name}_NSEC ") == 1
+
+
+def _eq19_plant():
+    """Eq. 19 of the FTS paper: a 3215 Hz mode damped 0.008, a 1.5e-4 s pole."""
+    w0, k, tau = 2 * np.pi * 3215, 1.1013e-6, 1.5e-4
+    return _plant([k * w0**2], np.polymul([tau, 1], [1, 2 * 0.008 * w0, w0**2]))
+
+
+NO_BLOCKS = {"dob_cutoff_hz": None, "ff_cutoff_hz": None, "loop": "continuous",
+             "method": "lp"}
+
+
+@pytest.mark.parametrize("width", [0.005, 0.008])
+def test_auto_notch_width_not_above_the_modes_damping_is_refused_naming_the_option(width):
+    """Finding 3: an auto notch has its zeros at the mode's damping (0.008 for Eq. 19's
+    3215 Hz mode), so a notch_width (its pole damping) at or below it is no notch: the
+    message names notch_width, auto_notch, the mode and its damping (before: notch()'s
+    'notch zero damping < pole damping', about dampings the user never gave)."""
+    from fts_tool.tuning.pid import tune_pid
+
+    with pytest.raises(InputError, match=r"^notch_width: expected a notch width above the "
+                       r"damping 0\.008 of the plant's mode at 3215 Hz that auto_notch "
+                       rf"notches, found {width}$"):
+        tune_pid(_eq19_plant(), auto_notch=True, notch_width=width, **NO_BLOCKS)
+
+
+@pytest.mark.parametrize("width", [0.0, -0.1, 2.5, float("nan")])
+def test_notch_width_outside_its_range_is_refused_at_the_option(width):
+    from fts_tool.tuning.pid import tune_pid
+
+    with pytest.raises(InputError, match=r"^notch_width: expected a notch width"):
+        tune_pid(_eq19_plant(), notch_hz=[3000.0], notch_width=width, **NO_BLOCKS)
+
+
+def test_a_narrow_notch_width_does_not_turn_an_infeasible_pid_into_an_input_error():
+    """Finding 3: without notches, an infeasible PID's hint tried auto notches of the given
+    (Python-only) notch_width and raised notch()'s InputError instead of the infeasibility."""
+    from fts_tool.errors import InfeasibleError
+    from fts_tool.tuning.pid import tune_pid
+
+    with pytest.raises(InfeasibleError):
+        tune_pid(_eq19_plant(), crossover_hz=1500.0, notch_width=0.005, **NO_BLOCKS)
