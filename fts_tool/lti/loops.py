@@ -544,9 +544,14 @@ def check_frf_asymptote(view: PlantView) -> None:
     Raises
     ------
     InputError
-        Named ``${open_loop_integrators}``.
+        Fewer than 2 lines (no slope to check; named ``${plant}: frf``), or lines off the
+        asymptote (named ``${open_loop_integrators}``).
     """
     assert view.freq_hz is not None
+    if view.freq_hz.size < 2:  # lines[[0, last]] below needs a second line
+        raise InputError(f"expected at least 2 FRF lines to check the asymptote of the "
+                         f"declared integrators on, found {view.freq_hz.size}",
+                         where="${plant}: frf")
     lines = hz_to_rad_s(view.freq_hz)
     n = view.integrators
     last = max(1, int(np.searchsorted(lines, lines[0] * 10**0.25)) - 1)

@@ -125,7 +125,8 @@ def design_plant(plant: Plant, label: str, specs: LoopSpecs, opts: LoopOptions
     ------
     InputError
         The plant has several channels; ``use_frf`` without an FRF, or a crossover outside
-        the FRF's band, or an FRF that is not finite or all zero; no model without
+        the FRF's band, or an FRF that is not finite or all zero, or with fewer than 2
+        lines below 0.999 of the Nyquist frequency (sampled loop); no model without
         ``use_frf``; a model with no finite frequency content or with right-half-plane
         poles; a hold delay larger than the model's delay (sampled loop); a sampled model
         that cannot be built (:func:`fts_tool.lti.zoh_plant`); or an FRF's lowest lines off
@@ -140,6 +141,11 @@ def design_plant(plant: Plant, label: str, specs: LoopSpecs, opts: LoopOptions
         f, h, check = _frf_grids(plant, specs.crossover_hz, label)
         if fs is not None and f[-1] >= fs / 2:
             keep = f < 0.999 * fs / 2
+            if np.count_nonzero(keep) < 2:  # nothing to design on (nor to interpolate)
+                raise InputError(f"expected at least 2 FRF lines below 0.999 of the Nyquist "
+                                 f"frequency {fs / 2:g} Hz of ${{sample_rate_hz}} {fs:g} Hz, "
+                                 f"found {np.count_nonzero(keep)}", where=f"{label}: frf",
+                                 hint="sample faster or measure the FRF at lower frequencies")
             f, h = f[keep], h[keep]
             check = check[check < 2 * np.pi * f[-1]]
         model = plant_model(plant) if plant.model is not None else None

@@ -230,3 +230,17 @@ def test_sampled_views_of_a_long_delay_need_no_delay_states():
     ref = frequency_values(exact_zoh(sections_ss([([1.0], [1.0, 3.0, 3.0, 1.0])]),
                                      tau - 1.0, fs), w) * np.exp(-1j * w * 1000 / fs)
     np.testing.assert_allclose(PlantView.of_model(p, fs).response(w), ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("lines", [1, 0])
+def test_frf_asymptote_check_of_fewer_than_two_lines_is_an_input_error(lines):
+    """Review finding 4: one line made lines[[0, last]] (last = 1) an IndexError."""
+    import numpy as np
+
+    from fts_tool.errors import InputError
+    from fts_tool.lti import PlantView
+
+    f = np.array([10.0, 20.0][:lines])
+    with pytest.raises(InputError, match=rf"^plant: frf: expected at least 2 FRF lines .*"
+                       rf"found {lines}$"):
+        PlantView.of_frf(f, 1 / (2j * np.pi * f), integrators=1)

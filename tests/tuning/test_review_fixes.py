@@ -148,3 +148,18 @@ def test_a_narrow_notch_width_does_not_turn_an_infeasible_pid_into_an_input_erro
 
     with pytest.raises(InfeasibleError):
         tune_pid(_eq19_plant(), crossover_hz=1500.0, notch_width=0.005, **NO_BLOCKS)
+
+
+def test_an_frf_left_with_one_line_below_nyquist_is_an_input_error():
+    """Finding 4: lines at 100, 200 and 40000 Hz sampled at 350 Hz keep only the 100 Hz
+    line below 0.999 of the 175 Hz Nyquist frequency: an IndexError before."""
+    from fts_tool.tuning.pid import tune_pid
+
+    f = np.array([100.0, 200.0, 40e3])
+    h = 1 / (2j * np.pi * f)
+    p = parse_artefact({"schema": "fts.plant/2", "frf": {
+        "freq_hz": f.tolist(), "re": h.real.tolist(), "im": h.imag.tolist()}}, "plant")
+    with pytest.raises(InputError, match=r"frf: expected at least 2 FRF lines below 0\.999 of "
+                       r"the Nyquist frequency 175 Hz of sample_rate_hz 350 Hz, found 1"):
+        tune_pid(p, use_frf=True, open_loop_integrators=1, crossover_hz=150.0,
+                 sample_rate_hz=350.0, dob_cutoff_hz=None, ff_cutoff_hz=None)
