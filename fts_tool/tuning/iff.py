@@ -109,9 +109,10 @@ def max_damping_gain(plant: ForceLoopPlant, beta: float) -> tuple[float, float]:
     loop, for a given beta. Returns (K, damping).
 
     K is first searched on 241 log-spaced gains from 1e-3 to 1e3 times w_n =
-    sqrt(|D_f(0)/d_0|), d_0 the leading coefficient of the force channel's denominator (the
-    natural frequency for one mode; for several, the product of their natural frequencies),
-    then refined by a bounded scalar search between the neighbours of the best grid gain.
+    |D_f(0)/d_0|^(1/n), d_0 the leading coefficient of the force channel's denominator of
+    degree n (the geometric mean of the magnitudes of its poles: the natural frequency for
+    one mode, the geometric mean of the natural frequencies for several), then refined by a
+    bounded scalar search between the neighbours of the best grid gain.
 
     Parameters
     ----------
@@ -131,7 +132,10 @@ def max_damping_gain(plant: ForceLoopPlant, beta: float) -> tuple[float, float]:
     from scipy.optimize import minimize_scalar
 
     df = plant.force.den
-    wn = math.sqrt(abs(df[-1] / df[0]))  # geometric-mean natural frequency: a scale for K
+    # the geometric mean of |poles| (n-th root of their product), a frequency that scales K;
+    # the square root was the product of the natural frequencies for several modes, rad^m/s^m,
+    # which put the grid decades above the optimum at kHz modes
+    wn = abs(df[-1] / df[0]) ** (1.0 / (df.size - 1))
     grid = wn * np.geomspace(1e-3, 1e3, 241)
     vals = [first_mode_damping(p) for p in damping_loop_poles_batch(plant, grid, beta)]
     i = int(np.argmax(vals))

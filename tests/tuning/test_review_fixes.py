@@ -163,3 +163,45 @@ def test_an_frf_left_with_one_line_below_nyquist_is_an_input_error():
                        r"the Nyquist frequency 175 Hz of sample_rate_hz 350 Hz, found 1"):
         tune_pid(p, use_frf=True, open_loop_integrators=1, crossover_hz=150.0,
                  sample_rate_hz=350.0, dob_cutoff_hz=None, ff_cutoff_hz=None)
+
+
+def _quad(w, z):
+    return np.array([1.0, 2 * z * w, w * w])
+
+
+def _brute_first_mode_damping(num, den, gains):
+    """max over ``gains`` of the first mode's damping of the IFF loop, beta = 0: the roots
+    of s D_f g_inf + K N_f (numpy's roots, one gain at a time)."""
+    g = num[0] / den[0]
+    best = (-2.0, 0.0)
+    for k in gains:
+        r = np.roots(np.polyadd(np.polymul([1.0, 0.0], den) * g, k * num))
+        if np.any(r.real >= 0):
+            continue
+        cx = r[r.imag > 1e-9 * np.abs(r)]
+        z = 1.0 if cx.size == 0 else float(-cx[np.argmin(np.abs(cx))].real
+                                              / abs(cx[np.argmin(np.abs(cx))]))
+        best = max(best, (z, k))
+    return best
+
+
+@pytest.mark.parametrize("hz", [(600.0, 1000.0, 4000.0, 5000.0), (0.5, 1.0, 3.0, 4.0),
+                                (60e3, 100e3, 300e3, 400e3)])
+def test_max_damping_gain_of_a_two_mode_force_channel(hz):
+    """Finding 5: the gain grid was centred on sqrt(|D_f(0)/d_0|), for two modes the product
+    of their natural frequencies (rad^2/s^2): at kHz modes the grid began three decades
+    above the optimum, and the first mode's damping found was 0.037 for 0.35."""
+    from fts_tool.lti import ForceLoopPlant, Tf
+    from fts_tool.tuning.iff import max_damping_gain
+
+    wz1, wp1, wz2, wp2 = (2 * np.pi * f for f in hz)
+    den = np.polymul(_quad(wp1, 0.01), _quad(wp2, 0.01))
+    num = 1e7 * np.polymul(_quad(wz1, 0.01), _quad(wz2, 0.01))
+    fp = ForceLoopPlant(Tf([den[-1]], den), Tf(num, den))
+    k, z = max_damping_gain(fp, 0.0)
+    # 5001 gains over seven decades: 0.32 % apart, about the first mode's optimum
+    z_ref, k_ref = _brute_first_mode_damping(num, den, np.geomspace(1e-3 * wp1, 1e4 * wp1,
+                                                                    5001))
+    assert z >= z_ref - 1e-6
+    assert z == pytest.approx(z_ref, abs=1e-4)
+    assert k == pytest.approx(k_ref, rel=5e-3)
