@@ -132,8 +132,8 @@ def exported_loop_warnings(problem: Problem, discrete: DiscreteController, hold_
     return out
 
 
-def feedforward_departure(ff: Tf, discrete: DiscreteController, frequency_hz: float,
-                          method: str) -> str | None:
+def feedforward_departure(ff: Tf, discrete: DiscreteController, frequency_hz: float
+                          ) -> str | None:
     """A warning when the exported feedforward departs from F_c at ``frequency_hz`` by more
     than :data:`FF_DEPARTURE_TOL` (module doc), else None.
 
@@ -143,11 +143,10 @@ def feedforward_departure(ff: Tf, discrete: DiscreteController, frequency_hz: fl
         The continuous feedforward F_c = Q_c/P_m.
     discrete : DiscreteController
         The exported blocks; without a ``feedforward`` block there is nothing to compare.
+        Its ``method`` ``"zoh"`` adds the explanation of a held step response to the
+        warning.
     frequency_hz : float
         The tracking frequency, Hz; outside (0, Nyquist) nothing is compared.
-    method : str
-        The discretisation method (``"zoh"`` adds the explanation of a held step response
-        to the warning); only the text depends on it.
 
     Returns
     -------
@@ -166,7 +165,7 @@ def feedforward_departure(ff: Tf, discrete: DiscreteController, frequency_hz: fl
         return None
     why = (" (a ZOH block holds F_c's step response: an F_c that differentiates, as the "
            "inverse of an integrating plant does, folds its fast content onto low "
-           "frequencies)" if method == "zoh" else "")
+           "frequencies)" if discrete.method == "zoh" else "")  # the blocks' own method
     return (f"the exported feedforward is {abs(fd / fc):.3g} times F_c = Q_c/P_m at "
             f"{frequency_hz:g} Hz, {np.degrees(np.angle(fd / fc)):+.1f} deg, more than "
             f"{100 * FF_DEPARTURE_TOL:g} % from it{why}: the tracking it predicts is that "

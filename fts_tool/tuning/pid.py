@@ -734,7 +734,7 @@ def _synthesise(plants: list[Plant], o: PidOptions) -> PidDesign:
     exported = (exported_loop_warnings(problem, discrete, o.hold, o.accept_dob_margins)
                 if o.loop == "continuous" else [])
     f_tr, a_tr = _tracking_sine(plants[0], problem, o)
-    departure = (feedforward_departure(ff.f, discrete, f_tr, o.discretization)
+    departure = (feedforward_departure(ff.f, discrete, f_tr)
                  if ff is not None else None)
     artefact = artefact.model_copy(update={
         "discrete": discrete,

@@ -76,11 +76,14 @@ def test_zoh_feedforward_on_an_integrating_plant_is_warned_about():
     assert ratio == pytest.approx(2.95, abs=0.01)
     c = Tf([1.0, 1e3], [1.0, 0.0])  # a feedback block (every controller has one)
     zoh = discretize_blocks({"feedback": c, "feedforward": ff}, 50e3, "zoh")
-    text = feedforward_departure(ff, zoh, 100.0, "zoh")
+    text = feedforward_departure(ff, zoh, 100.0)
     assert text is not None and f"{ratio:.3g} times F_c" in text and "tustin" in text
+    # the blocks' own method decides the explanation (review finding 7: a separate
+    # ``method`` argument could contradict them)
+    assert "a ZOH block holds F_c's step response" in text
     tustin = discretize_blocks({"feedback": c, "feedforward": ff}, 50e3, "tustin",
                                prewarp_hz=500.0)
-    assert feedforward_departure(ff, tustin, 100.0, "tustin") is None
+    assert feedforward_departure(ff, tustin, 100.0) is None
     assert FF_DEPARTURE_TOL == 0.05
 
 
