@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import InputError
 from ..lti import LoopResult, LoopSpecs
 from .design import DesignPlant, Evaluation, Problem, Stage, evaluate, gain_bound_grid
 from .lp import gain_bound_rows, magnitude_rows, sensitivity_rows
@@ -73,16 +74,26 @@ def objective_value(problem: Problem, ev: Evaluation, objective: str) -> float:
         The design problem (structure and plants' crossover specs).
     ev : Evaluation
         A checked design.
-    objective : str
-        ``"integral"``: the integral gain; any other value (``"crossover"``): the worst
-        plant's lowest gain crossover over its spec (a spec of None counts as 1 Hz).
+    objective : {"integral", "crossover"}
+        ``"integral"``: the integral gain; ``"crossover"``: the worst plant's lowest gain
+        crossover over its spec (a spec of None counts as 1 Hz).
 
     Returns
     -------
     float
         ki (the structure's integral parameter, unscaled), or min over plants of
         w_c,lowest/(2 pi f_c,spec), dimensionless (0 for a plant without a gain crossover).
+
+    Raises
+    ------
+    InputError
+        An ``objective`` not in :data:`OBJECTIVES`.
     """
+    if objective not in OBJECTIVES:
+        # run_design checks it first, but refine and this function are public: a typo must
+        # not be read as "crossover" here while the subproblem maximises ki
+        raise InputError(f"unknown objective {objective!r}; expected one of: "
+                         f"{', '.join(OBJECTIVES)}", where="${objective}")
     if objective == "integral":
         return float(ev.rho[problem.structure.integral_index])
     ratios = []
@@ -312,6 +323,11 @@ def refine(problem: Problem, start: Evaluation, objective: str = "integral", *,
         ``"stopped"`` (iteration limit or stalls), no solver iteration count, and the solvers
         that ran: ``"HIGHS"`` (the subproblems, :func:`~fts_tool.tuning.solver.solve_small_lp`)
         or ``"HIGHS+SLSQP"`` (with the polish, the integral objective).
+
+    Raises
+    ------
+    InputError
+        An ``objective`` not in :data:`OBJECTIVES` (:func:`objective_value`).
     """
     t0 = time.perf_counter()  # reported as the stage's solve time, never a stopping rule
     cur = start

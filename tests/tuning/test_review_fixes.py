@@ -205,3 +205,19 @@ def test_max_damping_gain_of_a_two_mode_force_channel(hz):
     assert z >= z_ref - 1e-6
     assert z == pytest.approx(z_ref, abs=1e-4)
     assert k == pytest.approx(k_ref, rel=5e-3)
+
+
+@pytest.mark.parametrize("objective", ["integal", "Crossover", ""])
+def test_refine_and_objective_value_refuse_an_unknown_objective(objective):
+    """Finding 8: any objective but "integral" was taken as "crossover" by objective_value,
+    while the refinement's subproblem maximised ki for it: a typo mixed both silently."""
+    from fts_tool.tuning.design import lp_stage
+    from fts_tool.tuning.refine import objective_value, refine
+
+    problem = _problem(*INTEGRATOR, crossover_hz=5.0)
+    start = lp_stage(problem).evaluation
+    match = rf"^objective: unknown objective '{objective}'; expected one of: integral, crossover$"
+    with pytest.raises(InputError, match=match):
+        objective_value(problem, start, objective)
+    with pytest.raises(InputError, match=match):
+        refine(problem, start, objective)
