@@ -240,9 +240,10 @@ def solve_rows(rows: Rows, objective: NDArray[np.float64]) -> LpResult:
 def diagnose(rows: Rows, objective: NDArray[np.float64]) -> str:
     """Which constraint family, dropped alone, makes the LP feasible (for the message).
 
-    The LP is solved once without each family in turn; a family counts when the LP without
-    it is not in the ``error`` group (so one whose removal leaves the LP unbounded does not
-    count).
+    The LP is solved once without each family in turn; a family counts when the rest is
+    feasible: the LP without it has a solution (``solution`` or ``inaccurate``) or is
+    unbounded (a family that alone bounds the integral gain, such as l1, is what conflicts
+    too). A solver failure does not count.
 
     Parameters
     ----------
@@ -254,13 +255,17 @@ def diagnose(rows: Rows, objective: NDArray[np.float64]) -> str:
     Returns
     -------
     str
-        A sentence naming the families whose removal alone makes the LP solvable, joined by
+        A sentence naming the families whose removal alone makes the LP feasible, joined by
         "or", with advice on the specs to relax; or that no single family explains it.
     """
     freeing = []
     for name in rows:
         rest = {k: v for k, v in rows.items() if k != name}
-        if rest and solve_rows(rest, objective).group != "error":
+        if not rest:
+            continue
+        lp = solve_rows(rest, objective)
+        # unbounded is feasible: the user needs the families in conflict, whatever bounds ki
+        if lp.group != "error" or lp.status.startswith("unbounded"):
             freeing.append(name)
     if freeing:
         return ("the binding constraint family is " + " or ".join(freeing)

@@ -221,3 +221,27 @@ def test_refine_and_objective_value_refuse_an_unknown_objective(objective):
         objective_value(problem, start, objective)
     with pytest.raises(InputError, match=match):
         refine(problem, start, objective)
+
+
+def test_diagnose_names_a_family_whose_removal_leaves_the_lp_unbounded():
+    """Finding 9: max x subject to 'low' (x >= 2) and 'high' (x <= 1) is infeasible; without
+    'high' the rest is feasible but unbounded (x >= 2 alone), without 'low' it is x = 1.
+    Either family alone makes the constraints feasible, so both are named; 'high' (what
+    bounds the gain, like l1) was not."""
+    from fts_tool.tuning.lp import diagnose
+
+    rows = {"low": (np.array([[-1.0]]), np.array([-2.0])),
+            "high": (np.array([[1.0]]), np.array([1.0]))}
+    text = diagnose(rows, np.array([1.0]))
+    assert text.startswith("the binding constraint family is low or high;")
+
+
+def test_diagnose_of_an_lp_no_single_family_explains():
+    """x >= 2, x >= 3, x <= 1, x <= 0: dropping any one family leaves it infeasible."""
+    from fts_tool.tuning.lp import diagnose
+
+    rows = {"low": (np.array([[-1.0]]), np.array([-2.0])),
+            "low again": (np.array([[-1.0]]), np.array([-3.0])),
+            "high": (np.array([[1.0]]), np.array([1.0])),
+            "high again": (np.array([[1.0]]), np.array([0.0]))}
+    assert diagnose(rows, np.array([1.0])).startswith("no single constraint family")
