@@ -62,7 +62,9 @@ def exported_loop_warnings(problem: Problem, discrete: DiscreteController, hold_
     Nyquist frequency), on a grid from min(f_c, 1 Hz)/500 to the Nyquist frequency: the
     feedback loop against the plant's gain margin, phase margin and crossover specs, and,
     when the blocks have a DOB, the loop at the plant input with it against the margins.
-    The sampled views carry no computation delay.
+    The sampled views carry no computation delay (a continuous design has none:
+    :func:`~fts_tool.tuning.pid.tune_pid` refuses ``computation_delay_samples`` with
+    ``loop="continuous"``).
 
     Parameters
     ----------
