@@ -79,7 +79,7 @@ def controller_c_header(controller: Controller, guard: str = "FTS_CONTROLLER_H")
     if not _C_IDENT.fullmatch(guard):
         # pasted into '#ifndef' and '#define': anything else breaks (or injects into) the header
         raise InputError(f"expected the include guard to be a C identifier "
-                         f"([A-Za-z_][A-Za-z0-9_]*), found {guard!r}", where="${guard}")
+                         f"([A-Za-z_][A-Za-z0-9_]*), found {guard!r}", where="guard")
     d = controller.discrete
     idents = _idents(list(d.blocks), controller.repetitive is not None)
     out = [

@@ -310,7 +310,7 @@ def mesh_mechanism(mech: Any, p: dict[str, Any], *, hinge_size: float | None = N
         if not hinges:
             raise InputError("the default mesh sizes follow the thinnest notch hinge: expected "
                              "a hinge, found none", where=f"{mech.name}: elements",
-                             hint="give ${hinge_size} and ${global_size} (m)")
+                             hint="give hinge_size and global_size (m)")
         t_min = min(hinges)
     hs = hinge_size or t_min / 5
     gs = global_size or 4 * t_min
