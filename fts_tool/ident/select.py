@@ -26,7 +26,12 @@ mimic a delay with right-half-plane zero pairs and extra poles, so with a delay 
 orders below the chosen one are scanned again with it, and the delayed and delay-free
 candidates compete on held-out error and parsimony together (a delay is one parameter, a zero
 pair two): a 4-pole model with its delay wins over 12 poles with two right-half-plane zero
-pairs that validate no better.
+pairs that validate no better. A delay of many cycles across the band defeats that: no
+delay-free order of the scan fits (a 2 ms delay turns the phase 8 times over 20-4000 Hz),
+so the search starts from a 2-pole fit that validates at 100 %. When the delay-free scan's
+best held-out error is above ``DELAY_RESCUE_HOLDOUT``, the orders are scanned again with
+the delay the phase's straight-line slope implies (:func:`phase_slope_delay`) taken out,
+and both scans' candidates compete.
 
 Support (:func:`supported_model`): a pole or zero whose -3 dB bandwidth 2 zeta f is below
 the line spacing describes a peak or notch narrower than anything the lines resolve, and a
@@ -53,7 +58,8 @@ from .vectfit import fit_from_poles, vector_fit
 
 __all__ = ["RationalOptions", "FitLines", "fit_rational_model", "probe_holdout", "ORDER_TOLERANCE",
            "DELAY_MARGIN", "MAX_POLES", "SCORE_FLOOR", "SUPPORT_TOLERANCE", "holdout_nrmse",
-           "delay_bound", "supported_model", "n_parameters", "line_spacing"]
+           "delay_bound", "phase_slope_delay", "supported_model", "n_parameters",
+           "line_spacing", "DELAY_RESCUE_HOLDOUT"]
 
 ORDER_TOLERANCE = 0.02
 SCORE_FLOOR = 1e-6  # a held-out NRMSE below this is rounding: the data are noise-free
@@ -62,6 +68,13 @@ SUPPORT_TOLERANCE = 0.005  # a removal raising the held-out error by less is no 
 UNRESOLVED_TOLERANCE = 0.5  # a doublet no line resolves goes unless the error rises by more
 MAX_POLES = 60
 _DELAY_GRID_MAX = 21
+# the delay-free scan's best held-out error above which a scan with the phase-slope delay
+# is tried: the default validation limit (a model this bad would be flagged anyway, so the
+# extra scan costs time only where the delay-free candidates have already failed)
+DELAY_RESCUE_HOLDOUT = 0.15
+# a phase-slope delay shorter than this many cycles at fmax is what the delay-free scan and
+# the delay search handle (right-half-plane zeros mimic it, the search then finds it)
+_RESCUE_MIN_CYCLES = 0.25
 
 
 @dataclass(frozen=True)
@@ -315,6 +328,34 @@ def delay_bound(d: FitLines) -> float:
     lag = -float(np.sum(steps))
     slope = 1.5 * max(lag, 0.0) / (2 * np.pi * (d.f[-1] - d.f[0]))
     return max(2.0 / float(d.f[-1]), slope)
+
+
+def phase_slope_delay(d: FitLines) -> float:
+    """The delay of the straight line through the unwrapped phase: the least-squares slope
+    of phi(f) = phi_0 - 2 pi f tau over the band (0 for a net phase lead).
+
+    A rational part adds a phase that tends to a constant (a multiple of 90 deg per excess
+    pole) at high frequency, so over a band many times wider than its modes the slope is
+    the delay's; across a mode it is biased by the mode's 180 deg, which the delay search
+    started from it corrects.
+
+    Parameters
+    ----------
+    d : FitLines
+        The lines (Hz, increasing) and H on them; the phase steps between neighbouring lines
+        must be below half a cycle (as for :func:`delay_bound`).
+
+    Returns
+    -------
+    float
+        tau, s (>= 0; 0 for fewer than 3 lines).
+    """
+    if d.f.size < 3:
+        return 0.0
+    phase = np.concatenate([[0.0], np.cumsum(np.angle(d.h[1:] / d.h[:-1]))])
+    a = np.column_stack([np.ones_like(d.f), -2 * np.pi * d.f])
+    coef = np.linalg.lstsq(a, phase, rcond=None)[0]
+    return max(float(coef[1]), 0.0)
 
 
 def minimum_phase(fit: RationalFit, d: FitLines) -> RationalFit:
@@ -702,6 +743,24 @@ def probe_holdout(train: FitLines, fit: RationalFit, validation: FitLines | None
     return holdout_nrmse(trial, val)
 
 
+def _delay_rescue(fit_set: FitLines, val: FitLines, train: FitLines, chosen: _Trial,
+                  opts: RationalOptions) -> tuple[list[_Trial], str] | None:
+    """The order scan again with the phase-slope delay taken out, when no delay-free order
+    validated (the module docstring); None when it is not tried or finds nothing."""
+    if not opts.estimate_delay or chosen.holdout <= DELAY_RESCUE_HOLDOUT:
+        return None
+    t0 = min(phase_slope_delay(train), delay_bound(train))
+    if t0 * float(train.f[-1]) < _RESCUE_MIN_CYCLES:
+        return None
+    more, _ = _scan(fit_set, val, opts.max_poles or MAX_POLES, opts.progress, delay=t0)
+    if not more:
+        return None
+    best = min(more, key=lambda t: t.holdout)
+    return more, (f"no delay-free order validated (best: {_describe(chosen)}); scanned "
+                  f"again with the phase slope's delay {t0 * 1e6:.4g} us taken out (best: "
+                  f"{_describe(best)})")
+
+
 def fit_rational_model(train: FitLines, opts: RationalOptions,
                        validation: FitLines | None = None) -> RationalFit:
     """Rational fit of ``train`` with the order, delay and support rules of the module
@@ -730,6 +789,7 @@ def fit_rational_model(train: FitLines, opts: RationalOptions,
     """
     fit_set, val, val_what = _split(train, validation)
     warnings: list[str] = []
+    notes: list[str] = []
     trials: list[_Trial] = []
     chosen: _Trial | None
     if opts.order_auto:
@@ -739,13 +799,17 @@ def fit_rational_model(train: FitLines, opts: RationalOptions,
                              where="${data}", hint="give the order: ${n_poles} (and ${n_zeros})")
         trials, warnings = _scan(fit_set, val, opts.max_poles or MAX_POLES, opts.progress)
         chosen = _choose(trials)
+        rescue = _delay_rescue(fit_set, val, train, chosen, opts)
+        if rescue is not None:
+            trials += rescue[0]
+            chosen = _choose(trials)
+            notes.append(rescue[1])
     else:
         n_p, n_z = _orders(opts)
         if train.f.size < n_p + n_z + 2:
             raise InputError(f"{train.f.size} lines cannot support {n_p} poles and {n_z} "
                              "zeros", where="${n_poles}")
         chosen = _trial(fit_set, val, n_p, n_z) if fit_set.f.size >= n_p + n_z + 2 else None
-    notes: list[str] = []
     scan_rows = list(trials)
     if chosen is not None and opts.estimate_delay:
         chosen, delayed, note = _with_delay_candidates(
