@@ -12,13 +12,17 @@ The mesh is refined in the hinges, across thin leaves and in the load discs.
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 __all__ = ["gmsh_session", "mesh_to_arrays", "element_width", "physical_layout",
-           "mesh_mechanism", "MechanismMesh"]
+           "mesh_mechanism", "MechanismMesh", "GMSH_LOCK"]
+
+# gmsh keeps one global model per process, so threads (a Dask worker's) must take turns
+GMSH_LOCK = threading.Lock()
 
 
 def gmsh_session() -> Any:
@@ -224,8 +228,9 @@ def mesh_mechanism(mech: Any, p: dict[str, Any], *, hinge_size: float | None = N
     hs = hinge_size or t_min / 5
     gs = global_size or 4 * t_min
     rad = node_radius or 1.5e-3  # a fixed physical region: the same "node" on every mesh
-    gmsh = gmsh_session()
-    centres = _add_pieces(gmsh.model.occ, mech, p, seg)
-    _size_fields(gmsh, mech, p, xy, seg, centres, hs, gs, rad)
-    pts, tri = mesh_to_arrays(gmsh)
+    with GMSH_LOCK:  # one gmsh per process: a Dask worker's threads mesh one at a time
+        gmsh = gmsh_session()
+        centres = _add_pieces(gmsh.model.occ, mech, p, seg)
+        _size_fields(gmsh, mech, p, xy, seg, centres, hs, gs, rad)
+        pts, tri = mesh_to_arrays(gmsh)
     return MechanismMesh(pts, tri, xy, seg, rad)

@@ -67,6 +67,11 @@ def lowest_modes(K: Any, M: Any, free: NDArray, k: int = 2) -> tuple[NDArray, ND
     """The ``k`` lowest natural frequencies (Hz) and their shapes on the free DOFs."""
     from scipy.sparse.linalg import eigsh
 
-    vals, vecs = eigsh(K[free][:, free], k=k, M=M[free][:, free], sigma=0.0, which="LM")
+    # a fixed starting vector: ARPACK's own is drawn from a generator whose state persists
+    # across calls, so the last digits of a design's modes would depend on what this process
+    # solved before it (and differ between a serial sweep and one over workers)
+    v0 = np.random.default_rng(0).uniform(-1.0, 1.0, free.size)
+    vals, vecs = eigsh(K[free][:, free], k=k, M=M[free][:, free], sigma=0.0, which="LM",
+                       v0=v0)
     order = np.argsort(vals)
     return np.sqrt(np.maximum(vals[order], 0)) / (2 * np.pi), vecs[:, order]
