@@ -6,14 +6,15 @@ functions sent are fts's own, imported there by name). ``dask.distributed`` is t
 extra ``dask`` and is imported only when an address is given, so the command line's help and
 runs without one never load it.
 
-A batch's results do not depend on where it is evaluated (each design's cost is computed
-on its own), so a run on a cluster gives the same optimum as one worker process.
+A batch's results do not depend on where it is evaluated (each design's cost, each sample's
+figures are computed on their own), so a run on a cluster gives the results of one worker
+process. :func:`fts_tool._pool.open_pool` picks this pool for an address.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from .errors import InputError
@@ -81,6 +82,42 @@ class DaskPool:
             self.close()
             raise
 
+    def imap(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item, payload)`` for each item, evaluated on the cluster, yielded in order.
+
+        All the calls are submitted at once; each result is yielded when it and those
+        before it are done (so a caller can report progress).
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function of fts (the workers import it by name).
+        items : sequence
+            One argument per call.
+
+        Returns
+        -------
+        iterator
+            The results in the order of ``items``.
+
+        Raises
+        ------
+        InputError
+            The workers cannot import fts, or the connection to the scheduler was lost.
+        """
+        try:
+            items = list(items)
+            # the payload as the second positional argument, as the other pools pass it
+            futures = self.client.map(fn, items, [self._payload] * len(items), pure=False)
+            for future in futures:
+                yield future.result()
+        except ImportError as err:
+            raise InputError(f"the Dask workers at {self.address} cannot run fts ({err})",
+                             where="${workers}", hint=INSTALL_HINT) from None
+        except OSError as err:
+            raise InputError(f"lost the Dask scheduler at {self.address} ({err})",
+                             where="${workers}") from None
+
     def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
         """``[fn(item, payload) for item in items]``, evaluated on the cluster, in order.
 
@@ -101,15 +138,7 @@ class DaskPool:
         InputError
             The workers cannot import fts, or the connection to the scheduler was lost.
         """
-        try:
-            futures = self.client.map(fn, list(items), payload=self._payload, pure=False)
-            return list(self.client.gather(futures))
-        except ImportError as err:
-            raise InputError(f"the Dask workers at {self.address} cannot run fts ({err})",
-                             where="${workers}", hint=INSTALL_HINT) from None
-        except OSError as err:
-            raise InputError(f"lost the Dask scheduler at {self.address} ({err})",
-                             where="${workers}") from None
+        return list(self.imap(fn, items))
 
     def close(self) -> None:
         """Disconnect from the scheduler (the cluster itself keeps running).

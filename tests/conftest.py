@@ -112,3 +112,15 @@ def require_data(*parts: str) -> Path:
 
 
 
+
+
+@pytest.fixture(scope="session")
+def scheduler():
+    """A Dask scheduler address (``--workers tcp://...``, issue 27): a LocalCluster in this
+    process, one worker with two threads, over TCP so that its address is one a user would
+    give; shared by the tests of every distributed path."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  protocol="tcp://", host="127.0.0.1",
+                                  dashboard_address="127.0.0.1:0") as cluster:
+        yield cluster.scheduler_address

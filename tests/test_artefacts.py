@@ -251,3 +251,21 @@ def test_deeply_nested_and_non_utf8_json(tmp_path: Path):
     utf16.write_bytes(json.dumps(FTS_PLANT).encode("utf-16"))
     with pytest.raises(InputError, match="UTF-8"):
         load_artefact(utf16)
+
+
+def test_mechanism_v1_loads_as_v2():
+    """``fts.mechanism/2`` only adds the Pareto designs' FE checks (issue 27): a version-1
+    file loads unchanged, as version 2."""
+    from fts_tool.mechanism.optimize import OptimizeConfig, pareto_designs
+    from fts_tool.mechanism.run import optimize
+
+    art = optimize(OptimizeConfig(), evaluate_only=True).artefact
+    front = pareto_designs(OptimizeConfig(), 2, samples=64)
+    data = json.loads(art.model_copy(update={"pareto": front}).model_dump_json(by_alias=True))
+    assert data["schema"] == "fts.mechanism/2"
+    data["schema"] = "fts.mechanism/1"
+    for p in data["pareto"]:
+        del p["fe_check"]
+    old = parse_artefact(data, "mechanism")
+    assert old.schema_ == "fts.mechanism/2" and old.pareto == front
+    assert old.model_dump(exclude={"pareto"}) == art.model_dump(exclude={"pareto"})

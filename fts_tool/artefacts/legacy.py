@@ -3,7 +3,8 @@
 ``fts.plant/1`` is ``fts.plant/2`` without its optional additions, ``fts.controller/2``
 differs from version 3 only by optional records, and ``fts.report/2`` held one plant's metrics
 where version 3 holds a list of plants; version 4 of both only adds optional records (the
-repetitive controller, the periodic scenario). ``fts.controller/1`` and
+repetitive controller, the periodic scenario), and ``fts.mechanism/2`` only adds the FE
+check of each Pareto design. ``fts.controller/1`` and
 ``fts.report/1`` stored their specs, metrics and settings as free
 dictionaries; version 2 types them. The upgrade maps the old keys onto the typed records and
 drops what version 2 no longer carries, so an old file loads as the current model.
@@ -17,7 +18,7 @@ from typing import Any
 
 __all__ = ["UPGRADES", "upgrade_controller_v1", "upgrade_controller_v2",
            "upgrade_controller_v3", "upgrade_report_v1", "upgrade_report_v2", "upgrade_report_v3",
-           "upgrade_plant_v1", "upgrade_plant_v2"]
+           "upgrade_plant_v1", "upgrade_plant_v2", "upgrade_mechanism_v1"]
 
 _PID_SPECS = ("gain_margin", "phase_margin_deg", "crossover_hz", "derivative_pole_rad_s",
               "dob_cutoff_hz", "ff_cutoff_hz", "sample_rate_hz", "grid_points", "design_on",
@@ -149,6 +150,15 @@ def upgrade_plant_v2(data: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def upgrade_mechanism_v1(data: dict[str, Any]) -> dict[str, Any]:
+    """``fts.mechanism/1`` -> ``fts.mechanism/2``: version 2 only adds the optional FE check
+    of each Pareto design (``pareto[i].fe_check``, issue 27), so a version-1 file keeps its
+    meaning."""
+    d = copy.deepcopy(data)
+    d["schema"] = "fts.mechanism/2"
+    return d
+
+
 # (kind, version) -> upgrade to the next version
 UPGRADES: dict[tuple[str, int], Callable[[dict[str, Any]], dict[str, Any]]] = {
     ("controller", 1): upgrade_controller_v1,
@@ -159,4 +169,5 @@ UPGRADES: dict[tuple[str, int], Callable[[dict[str, Any]], dict[str, Any]]] = {
     ("report", 3): upgrade_report_v3,
     ("plant", 1): upgrade_plant_v1,
     ("plant", 2): upgrade_plant_v2,
+    ("mechanism", 1): upgrade_mechanism_v1,
 }

@@ -1,4 +1,4 @@
-"""The mechanism artefact ``fts.mechanism/1``: a flexure design, its performance, and the
+"""The mechanism artefact ``fts.mechanism/2``: a flexure design, its performance, and the
 plant it predicts."""
 
 from __future__ import annotations
@@ -106,15 +106,6 @@ class ToleranceStudy(Frozen):
     fatigue_safety_factor: SpreadStats
 
 
-class ParetoDesign(Frozen):
-    """One non-dominated design (stroke, f1, k_out)."""
-
-    design: MechanismDesign
-    stroke_m: float
-    f1_hz: float
-    k_out_n_per_m: float
-
-
 class FeRow(Frozen):
     """One quantity, matrix model against 2D FE."""
 
@@ -146,10 +137,21 @@ class FeCheck(Frozen):
     note: str
 
 
-class Mechanism(Artefact):
-    """``fts.mechanism/1``: a flexure design, its performance, and the plant it predicts."""
+class ParetoDesign(Frozen):
+    """One non-dominated design (stroke, f1, k_out), with its 2D FE check when asked for."""
 
-    schema_: Literal["fts.mechanism/1"] = Field("fts.mechanism/1", alias="schema")
+    design: MechanismDesign
+    stroke_m: float
+    f1_hz: float
+    k_out_n_per_m: float
+    fe_check: FeCheck | None = Field(default=None, description="2D FE vs matrix model of "
+                                     "this design (fts.mechanism/2)")
+
+
+class Mechanism(Artefact):
+    """``fts.mechanism/2``: a flexure design, its performance, and the plant it predicts."""
+
+    schema_: Literal["fts.mechanism/2"] = Field("fts.mechanism/2", alias="schema")
     design: MechanismDesign
     performance: MechanismPerformance
     objective: Objective

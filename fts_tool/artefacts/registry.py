@@ -14,7 +14,7 @@ __all__ = ["SCHEMAS", "readable_versions"]
 
 # kind -> (current version, model); older versions are read through legacy.UPGRADES
 SCHEMAS: dict[str, tuple[int, type[BaseModel]]] = {
-    "mechanism": (1, Mechanism),
+    "mechanism": (2, Mechanism),
     "plant": (3, Plant),
     "controller": (4, Controller),
     "report": (4, Report),

@@ -12,6 +12,7 @@ import functools
 import inspect
 import math
 import os
+import re
 import signal
 import sys
 import warnings
@@ -472,6 +473,14 @@ def with_flags(text: str, command: Callable[..., Any]) -> str:
     from ..errors import render_names
 
     return " ".join(render_names(text, _flag_names(command)[0]).split())
+
+
+def parse_workers(text: str) -> int | str:
+    """``--workers`` of optimize and verify: a number of processes, or a Dask scheduler
+    address (checked by the library, :func:`fts_tool._pool.check_workers`, which names the
+    option)."""
+    t = text.strip()
+    return int(t) if re.fullmatch(r"[+-]?[0-9]+", t) else t
 
 
 def show(quiet: bool, json_out: bool) -> bool:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -21,16 +20,10 @@ from .common import (
     declare_outputs,
     figure_format,
     fmt,
+    parse_workers,
     progress_bar,
     show,
 )
-
-
-def _workers(text: str) -> int | str:
-    """``--workers``: a number of processes, or a Dask scheduler address (checked by the
-    library, which names the option)."""
-    t = text.strip()
-    return int(t) if re.fullmatch(r"[+-]?[0-9]+", t) else t
 
 
 @app.command("optimize")
@@ -44,8 +37,10 @@ def optimize_cmd(
     seed: int = typer.Option(0, "--seed"),
     maxiter: int = typer.Option(300, "--maxiter", help="DE generations (1-10000)."),
     popsize: int = typer.Option(15, "--popsize", help="DE population factor (4-200)."),
-    workers: str = typer.Option("1", "--workers", help="Processes evaluating each generation "
-                                "(1-64), or a Dask scheduler tcp://host:port (extra 'dask')."),
+    workers: str = typer.Option("1", "--workers", help="Processes (1-64), or a Dask scheduler "
+                                "tcp://host:port (extra 'dask'), evaluating the DE generations, "
+                                "tolerance samples, Pareto candidates and FE checks; same "
+                                "results for any value."),
     tolerance: str = typer.Option(None, "--tolerance", help="Machining tolerance Monte-Carlo "
                                   "of the result, e.g. 0.01mm."),
     pareto: int = typer.Option(0, "--pareto", help="Also return N non-dominated designs "
@@ -55,7 +50,8 @@ def optimize_cmd(
     plant_out: Path = typer.Option(None, "--plant-out", help="Also write the predicted plant "
                                    "(fts.plant)."),
     check_fe: bool = typer.Option(False, "--check-fe", help="Independent 2D FE of the result "
-                                  "beside the matrix model (needs the extra 'fe')."),
+                                  "(and of each Pareto design) beside the matrix model (needs "
+                                  "the extra 'fe')."),
     fe_plane: str = typer.Option("stress", "--fe-plane", help="stress or strain (2D FE)."),
     plot_fe: Path = typer.Option(None, "--plot-fe", help="Directory for the FE mesh and mode "
                                  "figures."),
@@ -88,7 +84,8 @@ def optimize_cmd(
                                                         where="${tolerance}")
     with progress_bar(quiet, json_out) as progress:
         run = optimize(cfg, evaluate_only=evaluate_only, seed=seed, maxiter=maxiter,
-                       popsize=popsize, workers=_workers(workers), tolerance_m=tol, pareto=pareto,
+                       popsize=popsize, workers=parse_workers(workers), tolerance_m=tol,
+                       pareto=pareto,
                        check_fe=check_fe or fe_dir is not None, fe_plane=fe_plane,
                        progress=progress)
     art = with_provenance(run.artefact, make_provenance(sys.argv,

@@ -9,21 +9,24 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..artefacts import MechanismDesign, ParetoDesign, SpreadStats, ToleranceStudy
+from ..artefacts import FeCheck, MechanismDesign, ParetoDesign, SpreadStats, ToleranceStudy
 from ..errors import InputError
 from ..io import read_toml
 from ..progress import Progress, chunks
 from .model import Mechanism, load_mechanism
 from .performance import Actuator, Fatigue, Performance, evaluate
 
+if TYPE_CHECKING:
+    from .fe import FeResult
+
 __all__ = ["OptimizeConfig", "DESIGN_VARS", "EQ3_PRINTED_UNITS", "load_config", "objective",
-           "optimize_design", "tolerance_study", "pareto_designs", "predicted_plant",
-           "template_path"]
+           "optimize_design", "tolerance_study", "pareto_designs", "fe_checks",
+           "predicted_plant", "template_path"]
 
 DESIGN_VARS = ("R", "l_s", "l_p", "t_c", "t_s", "alpha")
 # Eq. 3 as printed: each |term| in the unit the paper states its target in (s^ = 30 um,
@@ -282,9 +285,6 @@ class OptimizeResult:
     wall_s: float
 
 
-_WORKER: dict[str, Any] = {}
-
-
 def _batch_cost(mech: Mechanism, cfg: OptimizeConfig, X: NDArray) -> NDArray:
     """Penalised objective of the designs in the columns of ``X`` (6, B)."""
     vals = {k: X[i] for i, k in enumerate(DESIGN_VARS)}
@@ -293,30 +293,23 @@ def _batch_cost(mech: Mechanism, cfg: OptimizeConfig, X: NDArray) -> NDArray:
     return np.asarray(o + _penalty(perf, vals, cfg))
 
 
-def _worker_init(cfg: OptimizeConfig, parent_pid: int) -> None:
-    from .._process import worker_started
-
-    worker_started(parent_pid)  # dies with the parent; the parent alone handles signals
-    _WORKER["cfg"] = cfg
-    _WORKER["mech"] = cfg.mechanism()
-
-
-def _worker_cost(X: NDArray) -> NDArray:
-    return _batch_cost(_WORKER["mech"], _WORKER["cfg"], X)
-
-
-# a Dask worker's configuration and its mechanism, built once per configuration shipped (one
-# tuple: the worker's threads may read it while another replaces it)
+# a worker's configuration and its mechanism, built once per configuration shipped (one
+# tuple: a Dask worker's threads may read it while another replaces it)
 _REMOTE: dict[str, tuple[OptimizeConfig, Mechanism]] = {}
 
 
-def _remote_cost(X: NDArray, payload: OptimizeConfig) -> NDArray:
-    """A batch's costs on a Dask worker (:class:`fts_tool._dask.DaskPool`)."""
+def _mechanism_of(cfg: OptimizeConfig) -> Mechanism:
+    """``cfg.mechanism()``, built once per configuration in each worker (and the parent)."""
     pair = _REMOTE.get("pair")
-    if pair is None or pair[0] is not payload:
-        pair = (payload, payload.mechanism())
+    if pair is None or pair[0] is not cfg:
+        pair = (cfg, cfg.mechanism())
         _REMOTE["pair"] = pair
-    return _batch_cost(pair[1], pair[0], X)
+    return pair[1]
+
+
+def _remote_cost(X: NDArray, payload: OptimizeConfig) -> NDArray:
+    """A batch's costs in a worker (:func:`fts_tool._pool.open_pool`)."""
+    return _batch_cost(_mechanism_of(payload), payload, X)
 
 
 def _bounds(cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
@@ -342,34 +335,25 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     does not depend on the batch it is evaluated in, so the optimum is the same for any
     ``workers``.
     """
-    from concurrent.futures import ProcessPoolExecutor
-
     from scipy.optimize import differential_evolution
+
+    from .._pool import open_pool
 
     mech = cfg.mechanism()
     lo, hi = _bounds(cfg)
     history: list[float] = []
     count = [0]
-    remote = None
-    if isinstance(workers, str):
-        from .._dask import DaskPool
-
-        remote = DaskPool(workers, cfg)
-    pool = ProcessPoolExecutor(workers, initializer=_worker_init, initargs=(cfg, os.getpid())
-                               ) if isinstance(workers, int) and workers > 1 else None
+    pool = open_pool(workers, cfg)
 
     def batch_cost(X: NDArray) -> NDArray:
         X = np.atleast_2d(X)
         if X.shape[0] != len(DESIGN_VARS):
             X = X.T
         count[0] += X.shape[1]
-        if remote is not None:
-            parts = [c for c in np.array_split(X, remote.slots, axis=1) if c.size]
-            return np.concatenate(remote.map(_remote_cost, parts))
-        if pool is None:
+        if pool.slots == 1:
             return _batch_cost(mech, cfg, X)
-        chunks = np.array_split(X, int(workers), axis=1)
-        return np.concatenate(list(pool.map(_worker_cost, [c for c in chunks if c.size])))
+        parts = [c for c in np.array_split(X, pool.slots, axis=1) if c.size]
+        return np.concatenate(pool.map(_remote_cost, parts))
 
     def callback(intermediate_result: Any) -> None:
         history.append(float(intermediate_result.fun))
@@ -384,10 +368,7 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
             updating="deferred", polish=False, callback=callback, init="sobol",
             vectorized=True)
     finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-        if remote is not None:
-            remote.close()
+        pool.close()
     design = {k: float(v) for k, v in zip(DESIGN_VARS, res.x, strict=True)}
     perf = evaluate(mech, design, cfg.actuator, cfg.fatigue)
     o, terms = objective(perf, cfg)
@@ -396,29 +377,83 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
                           time.perf_counter() - t0)
 
 
+# the pieces the evaluation is cut into (progress is reported between them, and they are the
+# tasks of the workers); a piece's results do not depend on the others
+_TOLERANCE_CHUNK = 100
+_PARETO_CHUNK = 1024
+_FILTER_BLOCK = 256
+_TOLERANCE_KEYS = ("k_in_n_per_m", "k_out_n_per_m", "f1_hz", "amplification", "stroke_m",
+                   "fatigue_safety_factor")
+
+
+def _tolerance_chunk(vals: dict[str, NDArray], cfg: OptimizeConfig) -> dict[str, NDArray]:
+    """The spread quantities of one chunk of tolerance samples (a task of the pool)."""
+    perf = evaluate(_mechanism_of(cfg), vals, cfg.actuator, cfg.fatigue)
+    return {k: np.asarray(getattr(perf, k), float) for k in _TOLERANCE_KEYS}
+
+
 def tolerance_study(cfg: OptimizeConfig, design: dict[str, float], tolerance_m: float, *,
-                    samples: int = 500, seed: int = 0, progress: Progress | None = None
-                    ) -> ToleranceStudy:
+                    samples: int = 500, seed: int = 0, progress: Progress | None = None,
+                    workers: int | str = 1) -> ToleranceStudy:
     """Machining tolerances: every length uniformly within +/- tol (l_g = alpha l_p too);
     spread of k_in, k_out, f1, A_r, stroke and the fatigue safety factor.
 
-    ``progress("tolerance Monte-Carlo", done, samples)`` follows the evaluation."""
-    mech = cfg.mechanism()
+    Every sample is drawn here from ``default_rng(seed)``; the samples are then evaluated in
+    chunks of 100 (vectorised), by ``workers``, and reassembled in order, so the study does
+    not depend on ``workers``. It is a vectorised computation of a few hundredths of a second
+    for the default 500 samples, which more processes cannot speed up: ``workers`` is
+    accepted so that one value serves a whole ``fts optimize`` run.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig
+        Template, material, actuator and fatigue data.
+    design : dict of str to float
+        The nominal design (the six :data:`DESIGN_VARS`; m, alpha dimensionless).
+    tolerance_m : float
+        Half-width of the uniform machining tolerance of every length, m.
+    samples : int
+        Number of Monte-Carlo samples (2 or more).
+    seed : int
+        Seed of the random draws.
+    progress : callable, optional
+        ``progress("tolerance Monte-Carlo", done, samples)`` as the chunks are evaluated.
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port``.
+
+    Returns
+    -------
+    ToleranceStudy
+        Mean, standard deviation, 5th and 95th percentiles and relative spread of each
+        quantity.
+
+    Raises
+    ------
+    InputError
+        ``workers`` is invalid, or its Dask scheduler cannot be used.
+    """
+    from .._pool import open_pool
+
     rng = np.random.default_rng(seed)
     vals = {}
     for k in ("R", "l_s", "l_p", "t_c", "t_s"):
         vals[k] = design[k] + tolerance_m * rng.uniform(-1, 1, samples)
     lg = design["alpha"] * design["l_p"] + tolerance_m * rng.uniform(-1, 1, samples)
     vals["alpha"] = lg / vals["l_p"]
-    keys = ("k_in_n_per_m", "k_out_n_per_m", "f1_hz", "amplification", "stroke_m",
-            "fatigue_safety_factor")
-    parts: dict[str, list[NDArray]] = {k: [] for k in keys}
-    for sl in chunks(samples, 100):
-        perf = evaluate(mech, {k: v[sl] for k, v in vals.items()}, cfg.actuator, cfg.fatigue)
-        for k in keys:
-            parts[k].append(np.asarray(getattr(perf, k), float))
-        if progress is not None:
-            progress("tolerance Monte-Carlo", sl.stop, samples)
+    slices = list(chunks(samples, _TOLERANCE_CHUNK))
+    parts: dict[str, list[NDArray]] = {k: [] for k in _TOLERANCE_KEYS}
+    pool = open_pool(workers, cfg)
+    try:
+        done = pool.imap(_tolerance_chunk, [{k: v[sl] for k, v in vals.items()}
+                                            for sl in slices])
+        for sl, part in zip(slices, done, strict=True):
+            for k in _TOLERANCE_KEYS:
+                parts[k].append(part[k])
+            if progress is not None:
+                progress("tolerance Monte-Carlo", sl.stop, samples)
+    finally:
+        pool.close()
 
     def stats(key: str) -> SpreadStats:
         v = np.concatenate(parts[key])
@@ -427,20 +462,66 @@ def tolerance_study(cfg: OptimizeConfig, design: dict[str, float], tolerance_m: 
                            rel_std=float(v.std(ddof=1) / v.mean()))
 
     return ToleranceStudy(tolerance_m=tolerance_m, samples=samples, seed=seed,
-                          **{k: stats(k) for k in keys})
+                          **{k: stats(k) for k in _TOLERANCE_KEYS})
+
+
+def _pareto_chunk(vals: dict[str, NDArray], cfg: OptimizeConfig) -> tuple[NDArray, NDArray]:
+    """Feasibility and (stroke, f1, k_out) of one chunk of Pareto candidates (a task)."""
+    perf = evaluate(_mechanism_of(cfg), vals, cfg.actuator, cfg.fatigue)
+    return (np.asarray(_penalty(perf, vals, cfg) == 0),
+            np.column_stack([perf.stroke_m, perf.f1_hz, perf.k_out_n_per_m]))
+
+
+def _dominated(rows: slice, F: NDArray) -> NDArray:
+    """Whether each of ``F[rows]`` is dominated by a row of ``F`` (a task of the filter).
+
+    Comparisons only, so the answer is exact whatever the blocks."""
+    Fi = F[rows][:, None, :]
+    return np.any(np.all(F[None] >= Fi, axis=2) & np.any(F[None] > Fi, axis=2), axis=1)
 
 
 def pareto_designs(cfg: OptimizeConfig, n: int, *, samples: int = 2**14, seed: int = 0,
-                   progress: Progress | None = None) -> list[ParetoDesign]:
+                   progress: Progress | None = None, workers: int | str = 1
+                   ) -> list[ParetoDesign]:
     """Non-dominated designs (maximise stroke, f1 and k_out) among a Sobol sample of the
     bounds that meets the constraints; up to ``n`` spread along the stroke axis.
 
-    ``samples`` is rounded up to a power of 2 (the balance of Sobol' points needs one).
-    ``progress`` follows the two stages, "Pareto candidates" (the sample evaluated) and
-    "Pareto filter" (the non-dominated ones kept)."""
+    The Sobol sample is drawn here; its chunks of 1024 candidates, then the dominance test
+    in blocks of 256 feasible candidates, are evaluated by ``workers`` and reassembled in
+    order, so the designs do not depend on ``workers``.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig
+        Template, bounds, material, actuator, fatigue data and constraints.
+    n : int
+        Most designs returned.
+    samples : int
+        Size of the Sobol sample, rounded up to a power of 2 (the balance of Sobol' points
+        needs one).
+    seed : int
+        Seed of the scrambled Sobol sequence.
+    progress : callable, optional
+        ``progress(stage, done, total)`` through the two stages, "Pareto candidates" (the
+        sample evaluated) and "Pareto filter" (the non-dominated ones kept).
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port``.
+
+    Returns
+    -------
+    list of ParetoDesign
+        Up to ``n`` non-dominated feasible designs, by increasing stroke.
+
+    Raises
+    ------
+    InputError
+        ``workers`` is invalid, or its Dask scheduler cannot be used.
+    """
     from scipy.stats import qmc
 
-    mech = cfg.mechanism()
+    from .._pool import open_pool
+
     lo = np.array([cfg.bounds[k][0] for k in DESIGN_VARS])
     hi = np.array([cfg.bounds[k][1] for k in DESIGN_VARS])
     m = max(int(samples) - 1, 1).bit_length()
@@ -448,23 +529,29 @@ def pareto_designs(cfg: OptimizeConfig, n: int, *, samples: int = 2**14, seed: i
     report = progress or (lambda stage, done, total: None)
     cols: list[NDArray] = []
     oks: list[NDArray] = []
-    for sl in chunks(X.shape[0], 1024):
-        vals = {k: X[sl, i] for i, k in enumerate(DESIGN_VARS)}
-        perf = evaluate(mech, vals, cfg.actuator, cfg.fatigue)
-        oks.append(_penalty(perf, vals, cfg) == 0)
-        cols.append(np.column_stack([perf.stroke_m, perf.f1_hz, perf.k_out_n_per_m]))
-        report("Pareto candidates", sl.stop, X.shape[0])
+    slices = list(chunks(X.shape[0], _PARETO_CHUNK))
+    pool = open_pool(workers, cfg)
+    try:
+        done = pool.imap(_pareto_chunk, [{k: X[sl, i] for i, k in enumerate(DESIGN_VARS)}
+                                         for sl in slices])
+        for sl, (ok_part, col) in zip(slices, done, strict=True):
+            oks.append(ok_part)
+            cols.append(col)
+            report("Pareto candidates", sl.stop, X.shape[0])
+    finally:
+        pool.close()
     ok = np.concatenate(oks)
     F = np.concatenate(cols)[ok]
     Xo = X[ok]
+    blocks = list(chunks(F.shape[0], _FILTER_BLOCK))
     keep = np.ones(F.shape[0], bool)
-    for i in range(F.shape[0]):
-        if keep[i]:
-            dominated = np.all(F >= F[i], axis=1) & np.any(F > F[i], axis=1)
-            if np.any(dominated):
-                keep[i] = False
-        if (i + 1) % 256 == 0 or i + 1 == F.shape[0]:
-            report("Pareto filter", i + 1, F.shape[0])
+    pool = open_pool(workers, F)
+    try:
+        for sl, dominated in zip(blocks, pool.imap(_dominated, blocks), strict=True):
+            keep[sl] = ~dominated
+            report("Pareto filter", sl.stop, F.shape[0])
+    finally:
+        pool.close()
     idx = np.flatnonzero(keep)
     idx = idx[np.argsort(F[idx, 0])]
     if idx.size > n:
@@ -473,6 +560,81 @@ def pareto_designs(cfg: OptimizeConfig, n: int, *, samples: int = 2**14, seed: i
                                                    for j, k in enumerate(DESIGN_VARS)}),
                          stroke_m=float(F[i, 0]), f1_hz=float(F[i, 1]),
                          k_out_n_per_m=float(F[i, 2])) for i in idx]
+
+
+def _fe_task(item: tuple[dict[str, float], bool],
+             payload: tuple[OptimizeConfig, str, Progress | None]
+             ) -> tuple[FeCheck, FeResult | None]:
+    """One design's FE check (a task); the FE result (mesh, mode) only when asked for."""
+    from .fe import check_fe
+
+    design, keep = item
+    cfg, plane, progress = payload
+    summary, fe = check_fe(cfg, design, plane=plane, progress=progress)
+    return summary, fe if keep else None
+
+
+def fe_checks(cfg: OptimizeConfig, designs: list[dict[str, float]], *, plane: str = "stress",
+              workers: int | str = 1, progress: Progress | None = None
+              ) -> list[tuple[FeCheck, FeResult | None]]:
+    """The 2D FE check (:func:`fts_tool.mechanism.fe.check_fe`) of several designs, each
+    design a task of ``workers``.
+
+    Each check is independent of the others and of where it runs (its eigenproblem starts
+    from a fixed vector), so the results do not depend on ``workers``; they come back in
+    the order of ``designs``.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig
+        Template, material, actuator and fatigue data.
+    designs : list of dict of str to float
+        The designs (the six :data:`DESIGN_VARS`).
+    plane : {"stress", "strain"}
+        Plane model of the FE.
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port`` (its workers need the extra ``fe``).
+    progress : callable, optional
+        ``progress("FE check: design k of n", done, n)`` as the checks finish (one design
+        in this process: ``"FE check: mesh k of n"`` as its meshes are solved).
+
+    Returns
+    -------
+    list of (FeCheck, FeResult or None)
+        Per design, the artefact's record and, for the first design only, the finer mesh's
+        result (mesh and mode shape, for the figures).
+
+    Raises
+    ------
+    InputError
+        The extra ``fe`` is missing, ``plane`` is unknown, ``workers`` is invalid or its
+        Dask scheduler cannot be used.
+    """
+    from .._pool import open_pool
+    from .fe import require_fe
+
+    require_fe()
+    if plane not in ("stress", "strain"):
+        raise InputError(f"unknown plane model {plane!r}; expected stress or strain",
+                         where="${fe_plane}")
+    n = len(designs)
+    # one design in this process reports its meshes; otherwise the designs are the steps (a
+    # callback cannot travel to other processes)
+    inner = progress if n == 1 and workers == 1 else None
+    out: list[tuple[FeCheck, FeResult | None]] = []
+    pool = open_pool(workers, (cfg, plane, inner))
+    try:
+        if progress is not None and inner is None:
+            progress(f"FE check: design 1 of {n}", 0, n)
+        items = [(dict(d), i == 0) for i, d in enumerate(designs)]
+        for res in pool.imap(_fe_task, items):
+            out.append(res)
+            if progress is not None and inner is None:
+                progress(f"FE check: design {min(len(out) + 1, n)} of {n}", len(out), n)
+    finally:
+        pool.close()
+    return out
 
 
 def predicted_plant(perf: Performance, actuator: Actuator) -> dict[str, float]:

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
+from .._pool import MAX_WORKERS, check_workers
 from ..artefacts import (
     ActuatorRecord,
     Fts3Params,
@@ -25,6 +26,7 @@ from .model import Mechanism as MechanismModel
 from .optimize import (
     DESIGN_VARS,
     OptimizeConfig,
+    fe_checks,
     objective,
     optimize_design,
     pareto_designs,
@@ -40,7 +42,6 @@ __all__ = ["OptimizeRun", "optimize", "MAX_POPSIZE", "MAX_GENERATIONS", "MAX_WOR
 
 MAX_POPSIZE = 200
 MAX_GENERATIONS = 10_000
-MAX_WORKERS = 64
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ class OptimizeRun:
     Attributes
     ----------
     artefact : Mechanism
-        The ``fts.mechanism/1`` record (without provenance).
+        The ``fts.mechanism/2`` record (without provenance).
     mechanism : fts_tool.mechanism.model.Mechanism
         The template with the design's parameters (for the mode-shape figure).
     performance : Performance
@@ -68,14 +69,6 @@ class OptimizeRun:
     fe: FeResult | None = None
 
 
-def _workers_ok(workers: int | str) -> bool:
-    from .._dask import is_scheduler_address
-
-    if isinstance(workers, str):
-        return is_scheduler_address(workers)
-    return not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
-
-
 def _validate(seed: int, maxiter: int, popsize: int, workers: int | str,
               tolerance_m: float | None, pareto: int, fe_plane: str) -> None:
     checks = [
@@ -84,10 +77,6 @@ def _validate(seed: int, maxiter: int, popsize: int, workers: int | str,
          f"expected 1 to {MAX_GENERATIONS} generations, found {maxiter}"),
         (4 <= popsize <= MAX_POPSIZE, "popsize",
          f"expected a population factor of 4 to {MAX_POPSIZE}, found {popsize}"),
-        (_workers_ok(workers), "workers",
-         f"expected 1 to {MAX_WORKERS} worker processes or a Dask scheduler address "
-         f"tcp://host:port, found {workers!r}" if isinstance(workers, str) else
-         f"expected 1 to {MAX_WORKERS} worker processes, found {workers}"),
         (tolerance_m is None or 0 < tolerance_m < 1e-3, "tolerance",
          f"expected a machining tolerance in (0, 1 mm), found {tolerance_m} m"),
         (0 <= pareto <= 1000, "pareto", f"expected 0 to 1000 Pareto designs, found {pareto}"),
@@ -97,6 +86,7 @@ def _validate(seed: int, maxiter: int, popsize: int, workers: int | str,
     for ok, name, message in checks:
         if not ok:
             raise InputError(message, where="${" + name + "}")
+    check_workers(workers)
 
 
 def _de_progress(progress: Progress | None, maxiter: int
@@ -114,7 +104,7 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
              tolerance_m: float | None = None, pareto: int = 0, check_fe: bool = False,
              fe_plane: str = "stress",
              progress: Progress | None = None) -> OptimizeRun:
-    """Evaluate or optimise a flexure design and build the ``fts.mechanism/1`` artefact.
+    """Evaluate or optimise a flexure design and build the ``fts.mechanism/2`` artefact.
 
     Parameters
     ----------
@@ -125,15 +115,19 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
     seed, maxiter, popsize : int
         Differential evolution: seed, generations, population factor.
     workers : int or str
-        Processes evaluating each generation (1 to 64), or the address of a Dask scheduler
-        (``tcp://host:port``, needs the optional extra ``dask`` and fts on its workers)
-        whose workers evaluate it. The optimum does not depend on it.
+        Local processes (1 to 64), or the address of a Dask scheduler (``tcp://host:port``,
+        needs the optional extra ``dask`` and fts on its workers), that evaluate each DE
+        generation, the tolerance samples, the Pareto candidates and the FE checks. Every
+        random draw is made here and the results are reassembled in order, so the artefact
+        does not depend on it (only the timings it records do).
     tolerance_m : float, optional
         Machining tolerance (m) of a Monte-Carlo of the result.
     pareto : int
         Also return up to this many non-dominated designs.
     check_fe : bool
-        Add an independent 2D FE model of the result (needs the optional extra ``fe``).
+        Add an independent 2D FE model of the result (needs the optional extra ``fe``), and
+        of each Pareto design (in ``pareto[i].fe_check``): one task per design for
+        ``workers``.
     fe_plane : {"stress", "strain"}
         Plane model of the FE check.
     progress : callable, optional
@@ -193,15 +187,23 @@ def optimize(cfg: OptimizeConfig | None = None, *, evaluate_only: bool = False, 
         template=TemplateRecord(name=cfg.template, fixed={
             k: float(v) for k, v in mech.parameters.items() if k not in DESIGN_VARS}),
         actuator=ActuatorRecord(**{k: float(v) for k, v in asdict(cfg.actuator).items()}),
-        tolerance=tolerance_study(cfg, design, tolerance_m, seed=seed, progress=progress)
-        if tolerance_m else None,
-        pareto=pareto_designs(cfg, pareto, seed=seed, progress=progress) if pareto else None,
+        tolerance=tolerance_study(cfg, design, tolerance_m, seed=seed, progress=progress,
+                                  workers=workers) if tolerance_m else None,
+        pareto=pareto_designs(cfg, pareto, seed=seed, progress=progress, workers=workers)
+        if pareto else None,
         predicted_plant=Plant(model=PlantModel(structure="fts3",
                                                params=Fts3Params(**plant_params))))
     fe = None
     if check_fe:
-        from .fe import check_fe as run_fe_check
-
-        summary, fe = run_fe_check(cfg, design, plane=fe_plane, progress=progress)
-        art = art.model_copy(update={"fe_check": summary})
+        # the result first (its mesh and mode are kept for the figures), then every Pareto
+        # design: one task each
+        front = art.pareto or []
+        checked = fe_checks(cfg, [design, *(p.design.model_dump() for p in front)],
+                            plane=fe_plane, workers=workers, progress=progress)
+        (summary, fe), rest = checked[0], checked[1:]
+        update: dict[str, object] = {"fe_check": summary}
+        if front:
+            update["pareto"] = [p.model_copy(update={"fe_check": s})
+                                for p, (s, _) in zip(front, rest, strict=True)]
+        art = art.model_copy(update=update)
     return OptimizeRun(art, mech, perf, history, fe)

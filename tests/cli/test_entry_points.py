@@ -81,7 +81,7 @@ def test_excite_and_simulate_subprocess(workdir: Path):
 def test_optimize_evaluate_subprocess(workdir: Path):
     r = run_fts_process("optimize", "--evaluate", "-q", "-o", "m.json", cwd=workdir)
     assert r.code == 0, r.stderr
-    assert json.loads((workdir / "m.json").read_text())["schema"] == "fts.mechanism/1"
+    assert json.loads((workdir / "m.json").read_text())["schema"] == "fts.mechanism/2"
 
 
 @pytest.mark.slow

@@ -243,7 +243,7 @@ def test_cli_evaluate_and_chain_to_tune(tmp_path: Path):
                 str(tmp_path / "plant.json"), "--plot-mode", str(tmp_path / "mode.png"))
     assert r.code == 0, r.stderr
     m = json.loads(out.read_text())
-    assert m["schema"] == "fts.mechanism/1" and m["optimizer"] is None
+    assert m["schema"] == "fts.mechanism/2" and m["optimizer"] is None
     cfg = OptimizeConfig()
     lib = evaluate(cfg.mechanism(), cfg.design, cfg.actuator, cfg.fatigue)
     assert m["performance"]["k_in_n_per_m"] == pytest.approx(float(lib.first("k_in_n_per_m")),

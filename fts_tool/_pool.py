@@ -1,0 +1,159 @@
+"""``workers``: one value, three ways to evaluate independent tasks (issue 27, item 7).
+
+The optimiser's generations, the tolerance Monte-Carlo, the Pareto candidates and their FE
+checks, and verify's Monte-Carlo samples all take ``workers``: 1 evaluates in this process,
+N > 1 in N local processes tied to it (:class:`fts_tool._process.ProcessPool`), and a Dask
+scheduler address ``tcp://host:port`` on that cluster's workers
+(:class:`fts_tool._dask.DaskPool`, imported only then). The pools share one interface:
+``imap``/``map`` of a module-level ``fn(item, payload)`` in the order of the items, ``slots``
+(how many tasks run at once) and ``close``. Callers split their work into the same items
+whatever the pool and draw every random number before, so the results do not depend on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol
+
+from .errors import InputError
+
+__all__ = ["MAX_WORKERS", "Pool", "SerialPool", "check_workers", "open_pool"]
+
+MAX_WORKERS = 64
+
+
+class Pool(Protocol):
+    """What the three pools have in common."""
+
+    slots: int
+
+    def imap(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item, payload)`` for each item, in order."""
+
+    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
+        """``[fn(item, payload) for item in items]``."""
+
+    def close(self) -> None:
+        """Release the workers."""
+
+
+class SerialPool:
+    """``workers = 1``: the tasks run here, one after the other.
+
+    Parameters
+    ----------
+    payload : object
+        Passed to each call as its second argument.
+    """
+
+    slots = 1
+
+    def __init__(self, payload: Any):
+        self._payload = payload
+
+    def imap(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item, payload)`` for each item, in this process, in order.
+
+        Parameters
+        ----------
+        fn : callable
+            Any function of (item, payload).
+        items : sequence
+            One argument per call.
+
+        Returns
+        -------
+        iterator
+            The results in the order of ``items``.
+        """
+        return (fn(item, self._payload) for item in items)
+
+    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
+        """``[fn(item, payload) for item in items]``.
+
+        Parameters
+        ----------
+        fn : callable
+            Any function of (item, payload).
+        items : sequence
+            One argument per call.
+
+        Returns
+        -------
+        list
+            The results in the order of ``items``.
+        """
+        return list(self.imap(fn, items))
+
+    def close(self) -> None:
+        """Nothing to release.
+
+        Returns
+        -------
+        None
+        """
+
+
+def check_workers(workers: int | str) -> None:
+    """One InputError naming ``workers`` unless it is 1 to 64 or a Dask scheduler address.
+
+    Parameters
+    ----------
+    workers : int or str
+        A number of local processes, or ``tcp://host:port`` / ``tls://host:port``.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    InputError
+        ``workers`` is out of range, not an integer, or a malformed address.
+    """
+    from ._dask import is_scheduler_address  # no dask import: a regular expression
+
+    if isinstance(workers, str):
+        if is_scheduler_address(workers):
+            return
+        raise InputError(f"expected 1 to {MAX_WORKERS} worker processes or a Dask scheduler "
+                         f"address tcp://host:port, found {workers!r}", where="${workers}")
+    if isinstance(workers, bool) or not isinstance(workers, int) \
+            or not 1 <= workers <= MAX_WORKERS:
+        raise InputError(f"expected 1 to {MAX_WORKERS} worker processes, found {workers!r}",
+                         where="${workers}")
+
+
+def open_pool(workers: int | str, payload: Any) -> Pool:
+    """The pool ``workers`` asks for, with ``payload`` handed to every worker once.
+
+    Parameters
+    ----------
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address.
+    payload : object
+        Passed to every call as its second argument (picklable for the process pool and
+        Dask).
+
+    Returns
+    -------
+    Pool
+        :class:`SerialPool`, :class:`fts_tool._process.ProcessPool` or
+        :class:`fts_tool._dask.DaskPool`; close it when done.
+
+    Raises
+    ------
+    InputError
+        ``workers`` is invalid (:func:`check_workers`), or the Dask scheduler cannot be
+        used (``distributed`` not installed, the scheduler unreachable).
+    """
+    check_workers(workers)
+    if isinstance(workers, str):
+        from ._dask import DaskPool
+
+        return DaskPool(workers, payload)
+    if workers == 1:
+        return SerialPool(payload)
+    from ._process import ProcessPool
+
+    return ProcessPool(workers, payload)
