@@ -114,11 +114,12 @@ def require_data(*parts: str) -> Path:
 
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def scheduler():
     """A Dask scheduler address (``--workers tcp://...``, issue 27): a LocalCluster in this
     process, one worker with two threads, over TCP so that its address is one a user would
-    give; shared by the tests of every distributed path."""
+    give. One per test module: a cluster left running would keep drawing from Python's
+    ``random`` in its threads, which hypothesis's tests elsewhere take for a flaw of theirs."""
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   protocol="tcp://", host="127.0.0.1",

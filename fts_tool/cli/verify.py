@@ -21,6 +21,7 @@ from .common import (
     fmt,
     fmt_duration,
     fmt_sig,
+    parse_workers,
     pick_channels,
     progress_bar,
     show,
@@ -84,6 +85,10 @@ SATURATION = _O(None, "--saturation", help="Command limit, plant input units (de
 NOISE = _O("0", "--noise", help="Sensor noise RMS, e.g. 2nm.")
 MONTE_CARLO = _O(0, "--monte-carlo", help="Number of plant samples (at most 10000).")
 SEED = _O(0, "--seed", help="Random seed (Monte-Carlo, noise).")
+WORKERS = _O("1", "--workers", help="With --monte-carlo: processes (1-64), or a Dask scheduler "
+             "tcp://host:port (extra 'dask'), analysing the samples (margins, bandwidth, "
+             "stability); the batch simulation stays in this process. Same report for any "
+             "value.")
 JUNIT = _O(None, "--junit", help="Write JUnit XML, one case per check.")
 PLOTS = _O(None, "--plots", help="Directory for figures, report.md and report.html.")
 PLOT_FORMAT = _O("png", "--plot-format", help="png or svg.")
@@ -107,16 +112,23 @@ def verify_cmd(
     scenario: list[str] = SCENARIO, frequency_hz: float = FREQUENCY, amplitude: str = AMPLITUDE,
     duration_s: float = DURATION, hysteresis: float = HYSTERESIS, saturation: float = SATURATION,
     noise: str = NOISE, monte_carlo: int = MONTE_CARLO, seed: int = SEED,
+    workers: str = WORKERS,
     junit: Path = JUNIT, plots: Path = PLOTS, plot_format: str = PLOT_FORMAT,
     spindle_rpm: float = SPINDLE_RPM, revolutions: int = REVOLUTIONS,
     harmonics: int = HARMONICS, surface: Path = SURFACE, feed: str = FEED,
     channel: list[str] = ChannelOpt, json_out: bool = JsonOpt, quiet: bool = QuietOpt,
 ) -> None:
     """Verify CONTROLLER on every PLANT; exit 0 if every check passes, 1 if one fails."""
+    from .._pool import check_workers
     from ..errors import FtsError
 
     plants, controller = _split(files)
     _periodic_unused(ctx, scenario, surface)
+    if not monte_carlo:
+        from .common import refuse_unused
+
+        refuse_unused(ctx, {"workers": "without --monte-carlo (it distributes the samples)"})
+    check_workers(parse_workers(workers))  # before any file is read
     try:
         _verify(locals(), plants, controller)
     except FtsError as err:  # name the files behind the subjects before the boundary renders
@@ -191,7 +203,8 @@ def _verify(a: dict[str, Any], plants: list[Path], controller: Path) -> None:
         console().print(f"verifying with {a['monte_carlo']} Monte-Carlo samples ...")
     with progress_bar(a["quiet"], a["json_out"]) as opts.progress:
         result = check(ps, c, req, opts, plant_source=plants,
-                       plant_names=names if a["channel"] else None)
+                       plant_names=names if a["channel"] else None,
+                       workers=parse_workers(a["workers"]))
     inputs = {f"plant{i + 1}" if len(plants) > 1 else "plant": p for i, p in enumerate(plants)}
     report = with_provenance(result.artefact, make_provenance(
         sys.argv, {**inputs, "controller": controller,

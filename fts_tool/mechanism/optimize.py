@@ -37,7 +37,23 @@ TEMPLATES = Path(__file__).with_name("templates")
 
 
 def template_path(name: str) -> Path:
-    """The packaged template ``name`` (a name, never a path)."""
+    """The packaged template ``name`` (a name, never a path).
+
+    Parameters
+    ----------
+    name : str
+        A template's name, e.g. ``"fts_zhu2019"``.
+
+    Returns
+    -------
+    Path
+        Its TOML file inside the package.
+
+    Raises
+    ------
+    InputError
+        ``name`` is not a packaged template (the message lists those available).
+    """
     known = sorted(q.stem for q in TEMPLATES.glob("*.toml"))
     if name not in known:
         raise InputError(f"unknown template {name!r}; available: {', '.join(known)} (templates "
@@ -234,6 +250,27 @@ def _num(v: Any, where: str) -> float:
 
 
 def check_design(design: dict[str, float], cfg: OptimizeConfig, *, where: str) -> None:
+    """Refuse a design without physical meaning under ``cfg``'s constraints.
+
+    Parameters
+    ----------
+    design : dict of str to float
+        The six :data:`DESIGN_VARS` (m; alpha dimensionless).
+    cfg : OptimizeConfig
+        Its ``constraints["min_feature_m"]`` is the thinnest hinge or leaf allowed.
+    where : str
+        What the error names (e.g. the config file's ``design`` table).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    InputError
+        A dimension is not positive, t_c or t_s is thinner than the minimum feature, or
+        alpha = l_g/l_p is not below 1.
+    """
     for k in DESIGN_VARS:
         v = design[k]
         if not v > 0:
@@ -249,10 +286,26 @@ def check_design(design: dict[str, float], cfg: OptimizeConfig, *, where: str) -
 
 
 def objective(perf: Performance, cfg: OptimizeConfig) -> tuple[NDArray, dict[str, NDArray]]:
-    """Eq. 3 with each term normalised by its target (fts's default reading):
-    O = w1 |s - s^|/s^ + w2 |k_out - k^|/k^ + w3 |f - f^|/f^;
-    with ``cfg.term_scales`` each term is divided by that scale instead (EQ3_PRINTED_UNITS:
-    Eq. 3 as printed, in um, N/um and kHz)."""
+    """Eq. 3 with each term normalised by its target (fts's default reading).
+
+    O = w1 |s - s^|/s^ + w2 |k_out - k^|/k^ + w3 |f - f^|/f^; with ``cfg.term_scales``
+    each term is divided by that scale instead (EQ3_PRINTED_UNITS: Eq. 3 as printed, in um,
+    N/um and kHz).
+
+    Parameters
+    ----------
+    perf : Performance
+        The matrix model's figures of one design or a batch (stroke, k_out, f1).
+    cfg : OptimizeConfig
+        Targets, weights and ``term_scales``.
+
+    Returns
+    -------
+    O : (B,) ndarray
+        The objective of each design.
+    terms : dict of str to (B,) ndarray
+        Its weighted ``stroke``, ``k_out`` and ``f`` terms.
+    """
     t, w = cfg.targets, cfg.weights
     sc = cfg.term_scales or {"stroke": t["stroke_m"], "k_out": t["k_out_n_per_m"],
                              "f": t["f_hz"]}
@@ -273,6 +326,32 @@ def _penalty(perf: Performance, x: dict[str, NDArray], cfg: OptimizeConfig) -> N
 
 @dataclass
 class OptimizeResult:
+    """What :func:`optimize_design` found.
+
+    Attributes
+    ----------
+    design : dict of str to float
+        The best design (the six :data:`DESIGN_VARS`).
+    performance : Performance
+        Its matrix-model figures.
+    objective : float
+        Its Eq. 3 objective (without the constraint penalty).
+    terms : dict of str to float
+        The objective's weighted terms.
+    history : list of float
+        Best penalised objective per generation.
+    evaluations : int
+        Designs evaluated.
+    generations : int
+        Generations run.
+    seed : int
+        The DE's seed.
+    message : str
+        Why the DE stopped (SciPy's message).
+    wall_s : float
+        Wall time of the DE, s.
+    """
+
     design: dict[str, float]
     performance: Performance
     objective: float
@@ -334,6 +413,35 @@ def optimize_design(cfg: OptimizeConfig, *, seed: int = 0, maxiter: int = 300,
     address (``tcp://host:port``) over the threads of that cluster's workers. A design's cost
     does not depend on the batch it is evaluated in, so the optimum is the same for any
     ``workers``.
+
+    Parameters
+    ----------
+    cfg : OptimizeConfig
+        Template, bounds, targets, weights and constraints.
+    seed : int
+        Seed of the DE (its Sobol initial population and its mutations).
+    maxiter : int
+        Most generations.
+    popsize : int
+        Population factor (the population is ``popsize`` times the 6 variables).
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port``.
+    tol : float
+        Relative convergence tolerance of the population's objective spread.
+    progress : callable, optional
+        ``progress(generation, best objective)`` after every generation.
+
+    Returns
+    -------
+    OptimizeResult
+        The best design, its performance and objective, and the DE's record.
+
+    Raises
+    ------
+    InputError
+        The bounds are inverted, ``workers`` is invalid, or its Dask scheduler cannot be
+        used.
     """
     from scipy.optimize import differential_evolution
 
@@ -638,10 +746,26 @@ def fe_checks(cfg: OptimizeConfig, designs: list[dict[str, float]], *, plane: st
 
 
 def predicted_plant(perf: Performance, actuator: Actuator) -> dict[str, float]:
-    """Eq. 8 parameters before hardware exists: f0 = f1 of the modal analysis, the gain the
-    stroke per command volt (free stroke over max_voltage/amplifier_gain volts), tau = R_a C_p
-    (Eq. 8 with R_p >> R_a), zeta as configured (R_a and zeta default to the paper's
-    *identified* values: they are inputs, not predictions)."""
+    """Eq. 8 parameters before hardware exists.
+
+    f0 = f1 of the modal analysis, the gain the stroke per command volt (free stroke over
+    max_voltage/amplifier_gain volts), tau = R_a C_p (Eq. 8 with R_p >> R_a), zeta as
+    configured (R_a and zeta default to the paper's *identified* values: they are inputs,
+    not predictions).
+
+    Parameters
+    ----------
+    perf : Performance
+        The design's matrix-model figures (its first f1 and stroke are used).
+    actuator : Actuator
+        The PEA and amplifier (voltage, gain, resistance, capacitance, damping ratio).
+
+    Returns
+    -------
+    dict of str to float
+        ``gain`` (m/V), ``f0_hz`` (Hz), ``zeta``, ``tau_s`` (s): an ``fts3`` plant's
+        parameters.
+    """
     volts = actuator.max_voltage_v / actuator.amplifier_gain
     return {"gain": float(perf.first("stroke_m")) / volts,
             "f0_hz": float(perf.first("f1_hz")),

@@ -10,7 +10,8 @@ in one vectorised run.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterable
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -42,6 +43,7 @@ from ..lti import (
     single_dof_plant,
 )
 from ..lti.sampled import ZohPlant
+from ..progress import chunks
 from ..systems import force_loop_plant, plant_model, single_dof
 from .common import VerifyOptions, command_gain, hysteresis_for, saturation_for, spread
 from .metrics import error_figures
@@ -51,6 +53,7 @@ from .timedomain import configurations, exact_plants, run_pid_batch, scenario, s
 __all__ = ["monte_carlo_feedback", "monte_carlo_iff"]
 
 T = TypeVar("T")
+P = TypeVar("P")
 
 
 @dataclass(frozen=True)
@@ -78,15 +81,48 @@ def _figures(c: DTf, p: Tf, loop: LoopSettings, full: DTf | InputLoop | None) ->
                     view.zoh)
 
 
-def _each(items: Iterable[T], n: int, fn: Callable[[T], _Figures], opts: VerifyOptions
-          ) -> list[_Figures]:
-    """``fn`` on each of the ``n`` samples, reporting progress; the last of ``n + 1`` steps
-    is the batch simulation (:func:`_engine`)."""
+def _feedback_task(samples: list[Tf], payload: tuple[DTf, LoopSettings, DTf | InputLoop | None]
+                   ) -> list[_Figures]:
+    """The figures of a batch of fts3 samples (a task of the pool)."""
+    c, loop, full = payload
+    return [_figures(c, p, loop, full) for p in samples]
+
+
+def _iff_task(pairs: list[tuple[Tf, ForceLoopPlant]],
+              payload: tuple[DTf, LoopSettings, float, float]) -> list[_Figures]:
+    """The figures of a batch of IFF samples (a task): a sample is stable when its damping
+    loop (analog) and its sampled tracking loop are."""
+    c, nominal, gain, beta = payload
     out = []
-    for i, x in enumerate(items):
-        out.append(fn(x))
-        if opts.progress is not None:
-            opts.progress("Monte-Carlo", i + 1, n + 1)
+    for damped, fp in pairs:
+        f = _figures(c, damped, nominal, None)
+        out.append(dataclasses.replace(f, stable=f.stable and bool(np.all(
+            damping_loop_poles(fp, gain, beta).real < 0))))
+    return out
+
+
+def _each(items: Sequence[T], task: Callable[[list[T], P], list[_Figures]], payload: P,
+          opts: VerifyOptions, workers: int | str) -> list[_Figures]:
+    """``task`` on batches of the samples, by ``workers``, reassembled in order, reporting
+    progress; the last of ``n + 1`` steps is the batch simulation (:func:`_engine`).
+
+    The samples are drawn before, and each one's figures are computed on their own, so the
+    batches (one sample each in this process, about eight per worker elsewhere) change
+    nothing but the progress steps."""
+    from .._pool import open_pool
+
+    n = len(items)
+    out: list[_Figures] = []
+    pool = open_pool(workers, payload)
+    try:
+        size = 1 if pool.slots == 1 else max(1, math.ceil(n / (8 * pool.slots)))
+        batches = [list(items[sl]) for sl in chunks(n, size)]
+        for figs in pool.imap(task, batches):
+            out.extend(figs)
+            if opts.progress is not None:
+                opts.progress("Monte-Carlo", len(out), n + 1)
+    finally:
+        pool.close()
     return out
 
 
@@ -133,15 +169,51 @@ def _fts3_samples(plant: Plant, opts: VerifyOptions) -> list[Tf]:
 
 
 def monte_carlo_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
-                         warnings: list[str]) -> MonteCarloMetrics:
-    """fts3 parameters varied uniformly; margins of the sampled feedback loop, stability of the
-    full configuration (with the DOB: its loop at the plant input), the full configuration
-    simulated on all samples."""
+                         warnings: list[str], *, workers: int | str = 1) -> MonteCarloMetrics:
+    """Monte-Carlo of a feedback controller (PID, with its DOB and feedforward) on fts3
+    plants whose parameters are varied uniformly.
+
+    Each sample's margins and bandwidth are those of the sampled feedback loop; it is
+    stable when the full configuration is (with the DOB: its loop at the plant input); the
+    full configuration is simulated on all the samples in one vectorised run. Every sample
+    is drawn here from ``default_rng(opts.seed)``; the per-sample analysis is done by
+    ``workers`` and reassembled in order, and the batch simulation stays here, so the
+    result does not depend on ``workers``.
+
+    Parameters
+    ----------
+    plant : Plant
+        The nominal plant; its model must be an ``fts3`` one (``model.params``).
+    c : Controller
+        The controller verified (its blocks are in ``loop``).
+    loop : LoopSettings
+        The sampled loop: rate, delays and the controller's discrete blocks.
+    opts : VerifyOptions
+        ``monte_carlo`` samples, ``seed``, ``variations`` (relative half-ranges of f0_hz,
+        zeta, gain, tau_s), the first of ``scenarios`` simulated, and ``progress``.
+    warnings : list of str
+        Appended to: how many samples are unstable, if any.
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port`` that analyse the samples.
+
+    Returns
+    -------
+    MonteCarloMetrics
+        The stable fraction, the spreads of the margins and bandwidths, and the worst
+        simulated tracking error.
+
+    Raises
+    ------
+    InputError
+        The plant has no fts3 parameters, ``workers`` is invalid, or its Dask scheduler
+        cannot be used.
+    """
     samples = _fts3_samples(plant, opts)
     b = loop.blocks
     full = (input_loop_controller(b["feedback"], b["dob_q"], b["dob_q_inverse_plant"])
             if "dob_q" in b else None)
-    figs = _each(samples, len(samples), lambda p: _figures(b["feedback"], p, loop, full), opts)
+    figs = _each(samples, _feedback_task, (b["feedback"], loop, full), opts, workers)
 
     def simulate() -> tuple[str, NDArray[np.float64]]:
         sc = scenario(opts.scenarios[0], loop.sample_rate_hz, opts)
@@ -157,8 +229,44 @@ def monte_carlo_feedback(plant: Plant, c: Controller, loop: LoopSettings, opts: 
 
 
 def monte_carlo_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: VerifyOptions,
-                    warnings: list[str]) -> MonteCarloMetrics:
-    """Payload mass (Table 3 range) and flexure stiffness varied; IFF + PI simulated."""
+                    warnings: list[str], *, workers: int | str = 1) -> MonteCarloMetrics:
+    """Monte-Carlo of an IFF controller: payload mass (Table 3 range) and flexure stiffness
+    varied; IFF + PI simulated on every sample.
+
+    Every sample is drawn here from ``default_rng(opts.seed)``; each one's margins,
+    bandwidth and damping-loop stability are computed by ``workers`` and reassembled in
+    order, and the batch simulation stays here, so the result does not depend on
+    ``workers``.
+
+    Parameters
+    ----------
+    plant : Plant
+        The nominal plant, with ``physical`` parameters.
+    c : Controller
+        The IFF controller (``iff`` and ``discrete`` records).
+    loop : LoopSettings
+        The sampled loop: rate, delays and the controller's discrete blocks.
+    opts : VerifyOptions
+        ``monte_carlo`` samples, ``seed``, ``variations`` (``mass_kg`` range and
+        ``stiffness`` half-range), the first of ``scenarios`` simulated, and ``progress``.
+    warnings : list of str
+        Appended to: how many samples are unstable, if any.
+    workers : int or str
+        1 (this process), 2 to 64 local processes, or a Dask scheduler address
+        ``tcp://host:port`` that analyse the samples.
+
+    Returns
+    -------
+    MonteCarloMetrics
+        The stable fraction, the spreads of the margins, bandwidths and damping, and the
+        worst simulated tracking error.
+
+    Raises
+    ------
+    InputError
+        The plant has no physical parameters, ``workers`` is invalid, or its Dask scheduler
+        cannot be used.
+    """
     assert c.iff is not None and c.discrete is not None
     if plant.physical is None:
         raise InputError("Monte-Carlo on an IFF design needs 'physical' parameters",
@@ -179,13 +287,8 @@ def monte_carlo_iff(plant: Plant, c: Controller, loop: LoopSettings, opts: Verif
     zetas = [first_mode_damping(damping_loop_poles(fp, iff.gain, iff.beta)) for fp in fps]
     nominal = LoopSettings(loop.sample_rate_hz, loop.computation_delay_samples, 0.0,
                            loop.blocks, loop.continuous)
-    # a sample is stable when its damping loop (analog) and its sampled tracking loop are
-    def one(pair: tuple[Tf, ForceLoopPlant]) -> _Figures:
-        f = _figures(loop.blocks["feedback"], pair[0], nominal, None)
-        return dataclasses.replace(f, stable=f.stable and bool(np.all(
-            damping_loop_poles(pair[1], iff.gain, iff.beta).real < 0)))
-
-    figs = _each(zip(damped, fps, strict=True), len(fps), one, opts)
+    figs = _each(list(zip(damped, fps, strict=True)), _iff_task,
+                 (loop.blocks["feedback"], nominal, iff.gain, iff.beta), opts, workers)
 
     def simulate() -> tuple[str, NDArray[np.float64]]:
         sc = scenario(opts.scenarios[0], loop.sample_rate_hz, opts)

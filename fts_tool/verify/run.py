@@ -16,6 +16,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from .._pool import check_workers
 from ..artefacts import (
     Controller,
     PidSpecs,
@@ -99,7 +100,7 @@ def _names(n: int, sources: Sequence[PathLike | None], names: Sequence[str] | No
 def check(plant: Plant | Sequence[Plant], controller: Controller,
           requirements: Requirements | None = None, options: VerifyOptions | None = None, *,
           plant_source: PathLike | Sequence[PathLike] | None = None,
-          plant_names: Sequence[str] | None = None) -> VerifyResult:
+          plant_names: Sequence[str] | None = None, workers: int | str = 1) -> VerifyResult:
     """Verify ``controller`` on ``plant`` (or on each of a set of plants).
 
     Parameters
@@ -120,6 +121,12 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
         provenance says it was designed on other files.
     plant_names : sequence of str, optional
         Names for the plants (default: their files, else "plant 1", "plant 2", ...).
+    workers : int or str
+        With ``options.monte_carlo``: 1 (this process), 2 to 64 local processes, or a Dask
+        scheduler address ``tcp://host:port`` (the optional extra ``dask``, and fts on its
+        workers) that analyse the Monte-Carlo samples (margins, bandwidth, stability). The
+        samples are drawn here and the batch simulation runs here, so the report does not
+        depend on it.
 
     Returns
     -------
@@ -130,8 +137,8 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
     ------
     InputError
         No plant, a source list of another length, invalid options, units of the plant
-        and the controller that do not match, or the periodic scenario with an IFF
-        controller.
+        and the controller that do not match, the periodic scenario with an IFF
+        controller, invalid ``workers``, or a Dask scheduler that cannot be used.
     """
     plants = [plant] if isinstance(plant, Plant) else list(plant)
     if not plants:
@@ -145,6 +152,7 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
                          f"{len(plants)} plants", where="${plant}")
     opts = options or VerifyOptions()
     validate_options(opts)
+    check_workers(workers)
     if controller.strategy == "iff" and PERIODIC in opts.scenarios:
         raise InputError("the periodic scenario runs the feedback loop (PID, DOB, feedforward "
                          "and a repetitive controller); found an IFF controller",
@@ -155,7 +163,7 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
         _check_units(p, controller, name)
     loop = resolve_loop(controller, opts)
     runs = [_one_plant(p, name, controller, _plant_requirements(req, controller, name), opts,
-                       loop) for p, name in zip(plants, names, strict=True)]
+                       loop, workers) for p, name in zip(plants, names, strict=True)]
     return _assemble(runs, controller, req, opts, loop, sources)
 
 
@@ -174,11 +182,11 @@ def _plant_requirements(req: Requirements, c: Controller, name: str) -> Requirem
 
 
 def _one_plant(plant: Plant, name: str, c: Controller, req: Requirements,
-               opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
+               opts: VerifyOptions, loop: LoopSettings, workers: int | str) -> _PlantRun:
     try:
         if c.strategy == "iff":
-            return _iff_plant(plant, name, c, req, opts, loop)
-        return _feedback_plant(plant, name, c, req, opts, loop)
+            return _iff_plant(plant, name, c, req, opts, loop, workers)
+        return _feedback_plant(plant, name, c, req, opts, loop, workers)
     except InputError as err:
         # an error about "the plant" names which plant of the set
         if err.where and "${plant}" in err.where:
@@ -188,7 +196,7 @@ def _one_plant(plant: Plant, name: str, c: Controller, req: Requirements,
 
 
 def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
-                    opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
+                    opts: VerifyOptions, loop: LoopSettings, workers: int | str) -> _PlantRun:
     fa = analyse_feedback(plant, c, loop, opts, name)
     spec_fc = c.specs.crossover_hz if isinstance(c.specs, PidSpecs) else None
     opts, notes = scenario_options(plant, opts, spec_fc or None)
@@ -203,7 +211,8 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
                 "step", "settling_band_pct") or 2.0, fa.continuous_stable)
         if PERIODIC in opts.scenarios:
             periodic = simulate_periodic(plant, c, loop, opts)
-    mc = monte_carlo_feedback(plant, c, loop, opts, warnings) if opts.monte_carlo else None
+    mc = monte_carlo_feedback(plant, c, loop, opts, warnings, workers=workers) \
+        if opts.monte_carlo else None
     metrics = VerifyMetrics(
         loop=fa.loop_record, continuous_loop=fa.continuous_record, dob_loop=fa.dob_record,
         dob_continuous_loop=fa.dob_continuous_record, closed_loop=fa.closed_records,
@@ -229,12 +238,13 @@ def _feedback_plant(plant: Plant, name: str, c: Controller, req: Requirements,
 
 
 def _iff_plant(plant: Plant, name: str, c: Controller, req: Requirements,
-               opts: VerifyOptions, loop: LoopSettings) -> _PlantRun:
+               opts: VerifyOptions, loop: LoopSettings, workers: int | str) -> _PlantRun:
     opts, notes = scenario_options(plant, opts, None)
     ia = analyse_iff(plant, c, loop, opts,
                      req.scenario_limit("step", "settling_band_pct") or 2.0)
     warnings = list(ia.warnings) + notes
-    mc = monte_carlo_iff(plant, c, loop, opts, warnings) if opts.monte_carlo else None
+    mc = monte_carlo_iff(plant, c, loop, opts, warnings, workers=workers) \
+        if opts.monte_carlo else None
     metrics = VerifyMetrics(
         loop=ia.loop_record, continuous_loop=ia.continuous_record,
         damping_loop=ia.damping_record, closed_loop={"iff+pi": ia.closed_record},
