@@ -1,12 +1,15 @@
 """Every public function and class has a numpydoc docstring (issue 27, item 2).
 
 Public = each name in ``__all__`` of :mod:`fts_tool` and of every sub-package that declares
-one (found by walking the package, so a new sub-package or a new name is checked without
-editing this file). A function needs a summary, a ``Parameters`` section naming every
-parameter of its signature (and no parameter it does not have), a ``Returns`` (or
-``Yields``) section unless it is annotated ``-> None``, and a ``Raises`` section when its own
-code raises. A class needs a summary. Parsing is numpydoc's own (``numpydoc.docscrape``),
-so a section numpydoc cannot read fails too.
+one, and every module-level function and class without a leading underscore defined in a
+module without one (found by walking the package, so a new module or a new name is checked
+without editing this file). The command-line adapters (:mod:`fts_tool.cli`) are left out:
+their docstrings are typer's ``--help`` text, and the commands are documented in docs/.
+A function needs a summary, a ``Parameters`` section naming every parameter of its signature
+(and no parameter it does not have), a ``Returns`` (or ``Yields``) section unless it is
+annotated ``-> None``, and a ``Raises`` section when its own code raises. A class needs a
+summary. Parsing is numpydoc's own (``numpydoc.docscrape``), so a section numpydoc cannot
+read fails too.
 """
 
 from __future__ import annotations
@@ -33,9 +36,21 @@ def public_packages() -> list[str]:
     return ["fts_tool", *subs]
 
 
+def public_modules() -> list[str]:
+    """Every module of fts_tool whose dotted name has no part with a leading underscore,
+    outside the command-line adapters."""
+    mods = []
+    for m in pkgutil.walk_packages(fts_tool.__path__, "fts_tool."):
+        parts = m.name.split(".")[1:]
+        if any(p.startswith("_") for p in parts) or parts[0] == "cli":
+            continue
+        mods.append(m.name)
+    return sorted(mods)
+
+
 def public_objects() -> Iterator[tuple[str, Any]]:
     """(dotted public name, object) of every public function and class, each object once
-    (under the first name that exports it)."""
+    (under the first name that exports it: a package's ``__all__``, else its module)."""
     seen: set[int] = set()
     for pkg in public_packages():
         module = importlib.import_module(pkg)
@@ -45,6 +60,17 @@ def public_objects() -> Iterator[tuple[str, Any]]:
                 continue
             seen.add(id(obj))
             yield f"{pkg}.{name}", obj
+    for modname in public_modules():
+        module = importlib.import_module(modname)
+        for name, obj in vars(module).items():
+            if name.startswith("_") or id(obj) in seen:
+                continue
+            if not (inspect.isfunction(obj) or inspect.isclass(obj)):
+                continue
+            if getattr(obj, "__module__", None) != modname:  # imported, checked where defined
+                continue
+            seen.add(id(obj))
+            yield f"{modname}.{name}", obj
 
 
 def _parse(doc: str) -> tuple[NumpyDocString | None, str]:
@@ -111,7 +137,11 @@ def test_the_public_api_is_found() -> None:
     # one name of each kind from the flat namespace and from sub-packages' __all__
     assert {"fts_tool.identify", "fts_tool.tune_pid", "fts_tool.Plant",
             "fts_tool.lti.frequency_grid", "fts_tool.io.read_toml"} <= names
-    assert len(OBJECTS) > 150
+    # and module-level names no __all__ exports, down to the FE sub-package
+    assert {"fts_tool.ident.vectfit.vector_fit", "fts_tool.mechanism.fe.solve.lowest_modes",
+            "fts_tool.workflows.reproduction.control.hurwitz_interval"} <= names
+    assert not any(n.startswith("fts_tool.cli.") and n.count(".") > 2 for n in names)
+    assert len(OBJECTS) > 500
 
 
 @pytest.mark.parametrize("name,obj", OBJECTS, ids=[n for n, _ in OBJECTS])

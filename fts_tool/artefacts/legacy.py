@@ -259,7 +259,19 @@ def upgrade_plant_v2(data: dict[str, Any]) -> dict[str, Any]:
 def upgrade_mechanism_v1(data: dict[str, Any]) -> dict[str, Any]:
     """``fts.mechanism/1`` -> ``fts.mechanism/2``: version 2 only adds the optional FE check
     of each Pareto design (``pareto[i].fe_check``, issue 27), so a version-1 file keeps its
-    meaning."""
+    meaning.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The decoded JSON of a ``fts.mechanism/1`` file. Not modified (a deep copy is
+        upgraded).
+
+    Returns
+    -------
+    dict of str to Any
+        A copy of `data` whose only change is ``schema`` set to ``"fts.mechanism/2"``.
+    """
     d = copy.deepcopy(data)
     d["schema"] = "fts.mechanism/2"
     return d
