@@ -21,7 +21,8 @@ import numpy as np
 
 from .errors import InputError, InputTypeError
 
-__all__ = ["expect_instance", "expect_instances", "expect_plant", "expect_controller",
+__all__ = ["expect_instance", "expect_instances", "expect_path", "expect_plant",
+           "expect_controller",
            "whole_number", "finite_number", "checked_fields"]
 
 T = TypeVar("T")
@@ -32,6 +33,11 @@ _LOAD_HINT = {
     "Controller": "load one with fts_tool.load_artefact(path, 'controller')",
     "Requirements": "load them with fts_tool.load_requirements(path)",
 }
+
+
+def _a(name: str) -> str:
+    """``name`` with its indefinite article ("an IdentifyOptions", "a Plant")."""
+    return ("an " if name[:1].upper() in "AEIOU" else "a ") + name
 
 
 def _found(value: Any) -> str:
@@ -65,8 +71,37 @@ def expect_instance(value: Any, cls: type[T], name: str) -> T:
     if isinstance(value, cls):
         return value
     hint = _LOAD_HINT.get(cls.__name__)
-    raise InputTypeError(f"expected a {cls.__name__}, found {_found(value)}",
+    raise InputTypeError(f"expected {_a(cls.__name__)}, found {_found(value)}",
                          where="${" + name + "}", hint=hint)
+
+
+def expect_path(value: Any, name: str = "path") -> Any:
+    """``value`` if it is a path (str or os.PathLike), else an :class:`InputTypeError`.
+
+    Parameters
+    ----------
+    value : object
+        The argument given.
+    name : str
+        The parameter's name.
+
+    Returns
+    -------
+    str or os.PathLike
+        ``value``, unchanged.
+
+    Raises
+    ------
+    InputTypeError
+        ``value`` is not a str or os.PathLike (e.g. an artefact given where its file is
+        expected, or the arguments swapped).
+    """
+    import os
+
+    if isinstance(value, str | os.PathLike):
+        return value
+    raise InputTypeError(f"expected a path (str or os.PathLike), found {_found(value)}",
+                         where=name)
 
 
 def expect_plant(value: Any, name: str = "plant") -> Any:
@@ -153,7 +188,7 @@ def expect_instances(value: Any, cls: type[T], name: str) -> list[T]:
                          where="${" + name + "}")
     for i, item in enumerate(items):
         if not isinstance(item, cls):
-            raise InputTypeError(f"expected a {cls.__name__} as item {i}, found "
+            raise InputTypeError(f"expected {_a(cls.__name__)} as item {i}, found "
                                  f"{_found(item)}", where="${" + name + "}",
                                  hint=_LOAD_HINT.get(cls.__name__))
     return items
@@ -230,7 +265,8 @@ def finite_number(value: Any, name: str, *, minimum: float | None = None,
     u = f" {unit}" if unit else ""
     if isinstance(value, bool) or not isinstance(value, numbers.Real) \
             or not math.isfinite(float(value)):
-        raise InputError(f"expected a finite number{u}, found {_found(value)}",
+        paren = f" ({unit})" if unit else ""
+        raise InputError(f"expected a finite number{paren}, found {_found(value)}",
                          where="${" + name + "}")
     x = float(value)
     if minimum is not None and x < minimum:
@@ -322,7 +358,8 @@ def checked_fields(obj: T) -> T:
     A field annotated ``int`` must hold a whole number (``2.0`` becomes ``2``), ``float`` a
     real number that is not a bool, ``str`` and ``Literal`` a string (of the choices), a
     sequence a list/tuple/array and not a str (``"sine"`` would be read letter by letter);
-    ``X | None`` admits None. Ranges are the callers' own checks.
+    ``X | None`` admits None; numpy scalars become Python numbers. Ranges are the callers'
+    own checks.
 
     Parameters
     ----------
@@ -332,7 +369,8 @@ def checked_fields(obj: T) -> T:
     Returns
     -------
     dataclass instance
-        ``obj``, or a copy whose whole-number fields given as floats are ints.
+        ``obj``, or a copy whose numpy scalars are Python numbers and whose whole-number
+        fields given as floats are ints.
 
     Raises
     ------
@@ -344,7 +382,7 @@ def checked_fields(obj: T) -> T:
         hints = typing.get_type_hints(type(obj))
     except (NameError, TypeError):  # an annotation only importable when type checking
         return obj
-    fixes: dict[str, int] = {}
+    fixes: dict[str, Any] = {}
     for f in dataclasses.fields(obj):  # type: ignore[arg-type]
         hint = hints.get(f.name)
         if hint is None:
@@ -352,7 +390,13 @@ def checked_fields(obj: T) -> T:
         value = getattr(obj, f.name)
         verdicts = [_kind_ok(value, m) for m in _members(hint)]
         if any(v is None for v in verdicts) or any(verdicts):
-            if (int in _members(hint) and float not in _members(hint)
+            members = _members(hint)
+            if isinstance(value, np.generic) and not isinstance(value, np.str_):
+                # numpy scalars as Python numbers: the range checks downstream (and
+                # isinstance(x, int | float)) then see what a Python caller would pass
+                value = value.item()
+                fixes[f.name] = value
+            if (int in members and float not in members
                     and isinstance(value, float) and value.is_integer()):
                 fixes[f.name] = int(value)
             continue

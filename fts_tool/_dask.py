@@ -21,15 +21,17 @@ from .errors import InputError
 
 __all__ = ["SCHEDULER_ADDRESS", "DaskPool", "is_scheduler_address"]
 
-# what a Dask scheduler listens on: tcp://host:port or tls://host:port
-SCHEDULER_ADDRESS = re.compile(r"(?:tcp|tls)://[^\s/:]+:[0-9]{1,5}")
+# what a Dask scheduler listens on: tcp://host:port (tls:// needs a security context with
+# certificates, which fts does not set up: refused as an address rather than failing inside
+# distributed)
+SCHEDULER_ADDRESS = re.compile(r"tcp://[^\s/:]+:[0-9]{1,5}")
 # how long connecting may take before the scheduler counts as unreachable
 CONNECT_TIMEOUT_S = 10.0
 INSTALL_HINT = "pip install 'fts-toolchain[dask]' (and fts on every worker)"
 
 
 def is_scheduler_address(text: str) -> bool:
-    """Whether ``text`` is a Dask scheduler address (``tcp://host:port``, ``tls://...``).
+    """Whether ``text`` is a Dask scheduler address (``tcp://host:port``).
 
     Parameters
     ----------
@@ -39,7 +41,7 @@ def is_scheduler_address(text: str) -> bool:
     Returns
     -------
     bool
-        True for ``tcp://`` or ``tls://`` followed by a host and a port number.
+        True for ``tcp://`` followed by a host and a port number.
     """
     return bool(SCHEDULER_ADDRESS.fullmatch(text))
 

@@ -12,6 +12,7 @@ whatever the pool and draw every random number before, so the results do not dep
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
 
@@ -94,17 +95,19 @@ class SerialPool:
         """
 
 
-def check_workers(workers: int | str) -> None:
-    """One InputError naming ``workers`` unless it is 1 to 64 or a Dask scheduler address.
+def check_workers(workers: int | str) -> int | str:
+    """``workers`` checked: 1 to 64 processes or a Dask scheduler address.
 
     Parameters
     ----------
     workers : int or str
-        A number of local processes, or ``tcp://host:port`` / ``tls://host:port``.
+        A number of local processes (a numpy integer, or a float with no fraction, is taken
+        as that int), or ``tcp://host:port``.
 
     Returns
     -------
-    None
+    int or str
+        The number as an int, or the address.
 
     Raises
     ------
@@ -115,13 +118,18 @@ def check_workers(workers: int | str) -> None:
 
     if isinstance(workers, str):
         if is_scheduler_address(workers):
-            return
+            return workers
+        tls = " (tls:// is not supported: it needs certificates fts does not set up)" \
+            if workers.startswith("tls://") else ""
         raise InputError(f"expected 1 to {MAX_WORKERS} worker processes or a Dask scheduler "
-                         f"address tcp://host:port, found {workers!r}", where="${workers}")
-    if isinstance(workers, bool) or not isinstance(workers, int) \
-            or not 1 <= workers <= MAX_WORKERS:
+                         f"address tcp://host:port, found {workers!r}{tls}",
+                         where="${workers}")
+    ok = (isinstance(workers, numbers.Real) and not isinstance(workers, bool)
+          and float(workers).is_integer() and 1 <= workers <= MAX_WORKERS)
+    if not ok:
         raise InputError(f"expected 1 to {MAX_WORKERS} worker processes, found {workers!r}",
                          where="${workers}")
+    return int(workers)
 
 
 def open_pool(workers: int | str, payload: Any) -> Pool:
@@ -147,7 +155,7 @@ def open_pool(workers: int | str, payload: Any) -> Pool:
         ``workers`` is invalid (:func:`check_workers`), or the Dask scheduler cannot be
         used (``distributed`` not installed, the scheduler unreachable).
     """
-    check_workers(workers)
+    workers = check_workers(workers)
     if isinstance(workers, str):
         from ._dask import DaskPool
 

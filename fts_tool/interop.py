@@ -24,12 +24,18 @@ for a discrete system roots polynomials in z whose SI coefficients it cannot hol
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ._args import expect_controller, expect_plant, finite_number, whole_number
+from ._args import (
+    checked_fields,
+    expect_controller,
+    expect_plant,
+    finite_number,
+    whole_number,
+)
 from .errors import InputError
 from .lti import DTf, StateSpace, frequency_grid, zoh_plant
 from .lti.sampled import dtf_state_space, zoh_state_space
@@ -100,9 +106,13 @@ def sampled_plant(plant: Plant, sample_rate_hz: float, *, hold_delay_s: float = 
     """
     import control
 
+    from .verify.options import MAX_DELAY_SAMPLES
+
     model = plant_model(plant)
+    sample_rate_hz = finite_number(sample_rate_hz, "sample_rate_hz", unit="Hz")
     computation_delay_samples = whole_number(computation_delay_samples,
-                                             "computation_delay_samples", lo=0, what="samples")
+                                             "computation_delay_samples", lo=0,
+                                             hi=MAX_DELAY_SAMPLES, what="samples")
     hold_delay_s = finite_number(hold_delay_s, "hold_delay_s", minimum=0.0, unit="s")
     rest = model.delay_s - hold_delay_s
     if rest < -1e-12 * max(1.0, hold_delay_s):
@@ -115,6 +125,17 @@ def sampled_plant(plant: Plant, sample_rate_hz: float, *, hold_delay_s: float = 
     if computation_delay_samples:
         p = control.series(_delay_line(computation_delay_samples, zp.dt), p)
     return p
+
+
+def _loop_options(**given: Any) -> Any:
+    """The loop options as ``fts verify`` takes them, checked as it checks them (kinds,
+    then ranges)."""
+    from .verify.common import VerifyOptions
+    from .verify.options import validate_options
+
+    opts = checked_fields(VerifyOptions(**given))
+    validate_options(opts)
+    return opts
 
 
 def _block_ss(block: DTf) -> control.StateSpace:
@@ -150,11 +171,10 @@ def controller_blocks(controller: Controller, *, sample_rate_hz: float | None = 
         A rate that contradicts the exported blocks, or blocks missing for a part of the
         controller.
     """
-    from .verify.common import VerifyOptions
     from .verify.sampling import resolve_loop
 
     expect_controller(controller)
-    loop = resolve_loop(controller, VerifyOptions(sample_rate_hz=sample_rate_hz))
+    loop = resolve_loop(controller, _loop_options(sample_rate_hz=sample_rate_hz))
     return {k: _block_ss(b) for k, b in loop.blocks.items()}
 
 
@@ -218,12 +238,11 @@ def loop_systems(plant: Plant, controller: Controller, *, sample_rate_hz: float 
     """
     import control
 
-    from .verify.common import VerifyOptions
     from .verify.sampling import resolve_loop
 
     expect_plant(plant)
     expect_controller(controller)
-    loop = resolve_loop(controller, VerifyOptions(
+    loop = resolve_loop(controller, _loop_options(
         sample_rate_hz=sample_rate_hz, computation_delay_samples=computation_delay_samples,
         hold_delay_s=hold_delay_s))
     p = sampled_plant(plant, loop.sample_rate_hz, hold_delay_s=loop.hold_delay_s,

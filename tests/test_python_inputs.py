@@ -10,6 +10,7 @@ input must still work.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -211,3 +212,114 @@ def test_whole_number_bounds() -> None:
             whole_number(bad, "m")
     with pytest.raises(fts.InputError, match="m: expected 0 to 100 samples, found 101"):
         whole_number(101, "m", lo=0, hi=100, what="samples")
+
+
+# --- second trial: python-control systems, numpy scalars, the loop options ----------------
+
+def test_margins_of_a_python_control_system() -> None:
+    import control
+
+    w = np.geomspace(1.0, 1e6, 2000)
+    # L = 1000/s: |L| = 1 at 1000 rad/s, phase -90 deg there: PM 90 deg (closed form); it
+    # had been called at the real omega (L(omega), not L(j omega)): PM 180 deg
+    for loop in (control.tf([1e3], [1, 0]), lti.Tf([1e3], [1.0, 0.0])):
+        m = fts.loop_margins(loop, w)
+        assert m.phase_margin_deg == pytest.approx(90.0, abs=1e-9)
+        assert m.pm_frequency_rad_s == pytest.approx(1e3, rel=1e-9)
+    # a discrete system at z = e^{j omega dt}: python-control's own margin
+    d = control.c2d(control.tf([1e3], [1, 0]), 1e-4)
+    wd = np.geomspace(1.0, 0.99 * np.pi / 1e-4, 2000)
+    with warnings.catch_warnings():  # python-control evaluates at its pole z = 1
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref = control.stability_margins(d)
+    assert fts.loop_margins(d, wd).phase_margin_deg == pytest.approx(ref[1], rel=1e-6)
+
+
+def test_bandwidth_of_a_python_control_system() -> None:
+    import control
+
+    w = np.geomspace(1.0, 1e6, 2000)
+    # 1/(1 + s/wb), wb = 2 pi 100: -3 dB at sqrt(10^0.3 - 1) wb (closed form), 99.76 Hz
+    expected = np.sqrt(10 ** 0.3 - 1) * 100.0
+    assert lti.bandwidth_hz(control.tf([1], [1 / (2 * np.pi * 100), 1]), w) == \
+        pytest.approx(expected, rel=1e-6)
+
+
+def test_numpy_scalars_are_python_numbers(plant: fts.Plant, controller: fts.Controller
+                                          ) -> None:
+    req = fts.Requirements(gain_margin_min=np.int64(2), inner_loop_margins=np.True_)
+    assert req.gain_margin_min == 2.0 and req.inner_loop_margins is True
+    a = fts.tune_pid(plant, method="lp", crossover_hz=np.int64(500), dob_cutoff_hz=None,
+                     ff_cutoff_hz=None).artefact
+    b = fts.tune_pid(plant, method="lp", crossover_hz=500.0, dob_cutoff_hz=None,
+                     ff_cutoff_hz=None).artefact
+    assert a.pid == b.pid
+    opts = fts.VerifyOptions(monte_carlo=np.int64(3), seed=np.int64(0), scenarios=("sine",))
+    r = fts.check(plant, controller, options=opts, workers=np.int64(1))
+    assert r.artefact.metrics.monte_carlo.samples == 3
+    assert fts.sampled_plant(plant, np.float32(5e4)).dt == pytest.approx(2e-5)
+
+
+def test_loop_options_checked_as_verify_checks_them(plant: fts.Plant,
+                                                    controller: fts.Controller) -> None:
+    # 0.5 samples had become 0 silently
+    _raises(lambda: fts.loop_systems(plant, controller, computation_delay_samples=0.5),
+            "computation_delay_samples")
+    _raises(lambda: fts.loop_systems(plant, controller, hold_delay_s="0"), "hold_delay_s")
+    _raises(lambda: fts.controller_blocks(controller, sample_rate_hz="50k"), "sample_rate_hz")
+    _raises(lambda: fts.sampled_plant(plant, True), "sample_rate_hz")
+    # a billion samples of delay had been a MemoryError
+    _raises(lambda: fts.sampled_plant(plant, 5e4, computation_delay_samples=10**9),
+            "computation_delay_samples: expected 0 to 100 samples")
+
+
+def test_infinite_and_odd_grid_inputs() -> None:
+    _raises(lambda: lti.frequency_grid(1, np.inf, 100), "f_max < inf")
+    _raises(lambda: lti.frequency_grid(1, 10, 10, extra_hz=[np.nan]), "extra_hz")
+    _raises(lambda: lti.frequency_grid(1, 10, 10, extra_hz="5"), "extra_hz")
+    for delay in (True, None, "1e-3"):
+        _raises(lambda d=delay: lti.Tf([1.0], [1.0, 1.0], delay_s=d), "delay_s")
+    _raises(lambda: lti.Tf("1", [1.0, 1.0]), "num: expected real coefficients")
+
+
+def test_monte_carlo_variations(plant: fts.Plant, controller: fts.Controller) -> None:
+    def run(**kw: object) -> fts.VerifyResult:
+        return fts.check(plant, controller, options=fts.VerifyOptions(
+            scenarios=("sine",), monte_carlo=3, **kw))
+
+    _raises(lambda: run(variations={"bogus": 1.0}), "unknown variation(s) ['bogus']")
+    _raises(lambda: run(variations={"gain": 2.0}), "relative half-range in [0, 1)")
+    # one key given: the others keep their defaults (it had been a KeyError)
+    assert fts.VerifyOptions(variations={"gain": 0.2}).variations["f0_hz"] == 0.10
+    assert run(variations={"gain": 0.2}).artefact.metrics.monte_carlo.samples == 3
+    _raises(lambda: fts.check(plant, controller, options=fts.VerifyOptions(
+        disturbance_amplitude=float("nan"))), "disturbance_amplitude")
+
+
+def test_file_functions_take_paths(plant: fts.Plant) -> None:
+    for fn in (lambda: fts.load_artefact(plant), lambda: fts.load_artefact(None),
+               lambda: fts.load_requirements(123)):
+        _raises(fn, "path: expected a path (str or os.PathLike)", fts.InputTypeError)
+    _raises(lambda: fts.save_artefact("plant.json", plant), "model: expected an artefact",
+            fts.InputTypeError)
+
+
+def test_tls_scheduler_is_refused_in_one_line(plant: fts.Plant,
+                                              controller: fts.Controller) -> None:
+    text = _raises(lambda: fts.check(plant, controller, options=fts.VerifyOptions(
+        monte_carlo=2), workers="tls://127.0.0.1:1"), "workers")
+    assert "tls:// is not supported" in text
+
+
+def test_a_path_for_the_validation_record() -> None:
+    f = np.linspace(10.0, 4000.0, 400)
+    data = fts.FrfTable(f, 1 / (1 + 1j * f / 500.0))
+    # it had been "expected a single-channel validation record, found a multi-channel one"
+    text = _raises(lambda: fts.identify(data, validation="held_out.csv"), "validation",
+                   fts.InputTypeError)
+    assert "found str" in text
+
+
+def test_no_scenario(plant: fts.Plant, controller: fts.Controller) -> None:
+    _raises(lambda: fts.check(plant, controller, options=fts.VerifyOptions(scenarios=[])),
+            "scenario: expected at least one scenario of sine")

@@ -20,9 +20,10 @@ from typing import Any, Literal, TypeVar, overload
 
 from pydantic import BaseModel, ValidationError
 
+from .._args import expect_path
 from .._files import check_input_file, read_input_bytes, write_atomic
 from .._version import __version__
-from ..errors import FtsError, InputError, SchemaError
+from ..errors import FtsError, InputError, InputTypeError, SchemaError
 from .base import Provenance
 from .controller import Controller
 from .legacy import UPGRADES
@@ -223,7 +224,10 @@ def load_artefact(path: str | os.PathLike[str], kind: str | None = None) -> Base
         The file cannot be read, is too large, is not JSON, or a field is invalid.
     SchemaError
         The schema tag is missing, of another kind or of an unreadable version.
+    InputTypeError
+        ``path`` is not a str or os.PathLike.
     """
+    expect_path(path)
     where = os.fspath(path)
     data = decode_json(read_input_bytes(path, max_bytes=MAX_ARTEFACT_BYTES), where)
     return parse_artefact(data, kind, where=where)
@@ -265,7 +269,14 @@ def save_artefact(model: BaseModel, path: str | os.PathLike[str]) -> None:
     InputError
         The path cannot be written (e.g. its directory is missing or not writable, or a
         directory is in its place).
+    InputTypeError
+        ``model`` is not an artefact or ``path`` not a path (e.g. the two swapped).
     """
+    if not isinstance(model, BaseModel):
+        raise InputTypeError(f"expected an artefact (a pydantic model), found "
+                             f"{type(model).__name__}", where="model",
+                             hint="save_artefact(model, path)")
+    expect_path(path)
     write_atomic(path, lambda: dumps_artefact(model))
 
 

@@ -744,11 +744,16 @@ def identify(data: TimeSeries | FrfTable | MultiSeries | FrfMatrix,
     InputError
         Invalid options, data that cannot be estimated or fitted (one line naming why).
     InputTypeError
-        ``data`` or ``options`` of the wrong type (also a ``TypeError``).
+        ``data``, ``validation`` or ``options`` of the wrong type (also a ``TypeError``).
     """
     if not isinstance(data, TimeSeries | FrfTable | MultiSeries | FrfMatrix):
         raise InputTypeError(f"expected a TimeSeries, FrfTable, MultiSeries or FrfMatrix, "
                              f"found {type(data).__name__}", where="${data}",
+                             hint="read one with fts_tool.read_measurement(path)")
+    if validation is not None and not isinstance(
+            validation, TimeSeries | FrfTable | MultiSeries | FrfMatrix):
+        raise InputTypeError(f"expected a TimeSeries, FrfTable, MultiSeries or FrfMatrix, "
+                             f"found {type(validation).__name__}", where="validation",
                              hint="read one with fts_tool.read_measurement(path)")
     if options is not None:
         expect_instance(options, IdentifyOptions, "options")

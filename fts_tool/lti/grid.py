@@ -44,11 +44,11 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
     Raises
     ------
     InputError
-        The band is empty or not positive, fewer than 2 log-spaced points, or a negative
-        ``per_mode``.
+        The band is empty, not positive or not finite, fewer than 2 log-spaced points, a
+        negative ``per_mode``, or ``extra_hz`` not positive, finite frequencies.
     """
-    if not (f_min_hz > 0 and f_max_hz > f_min_hz):
-        raise InputError(f"expected 0 < f_min < f_max, found {f_min_hz} and {f_max_hz} Hz",
+    if not (f_min_hz > 0 and f_max_hz > f_min_hz and np.isfinite(f_max_hz)):
+        raise InputError(f"expected 0 < f_min < f_max < inf, found {f_min_hz} and {f_max_hz} Hz",
                          where="frequency grid")
     n = whole_number(n, "n", lo=2, what="grid points")
     per_mode = whole_number(per_mode, "per_mode", lo=0, what="points per mode")
@@ -66,6 +66,11 @@ def frequency_grid(f_min_hz: float, f_max_hz: float, n: int,
                 u = np.linspace(-1, 1, per_mode)
                 parts.append(wn + half * np.sign(u) * u**2)
     if extra_hz is not None:
-        parts.append(hz_to_rad_s(np.atleast_1d(np.asarray(extra_hz, float))))
+        if isinstance(extra_hz, str | bytes):
+            raise InputError(f"expected frequencies in Hz, found {extra_hz!r}", where="extra_hz")
+        extra = np.atleast_1d(np.asarray(extra_hz, float))
+        if not np.all(np.isfinite(extra) & (extra > 0)):
+            raise InputError("expected positive, finite frequencies in Hz", where="extra_hz")
+        parts.append(hz_to_rad_s(extra))
     omega = np.unique(np.concatenate(parts))
     return omega[(omega > 0)]

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -146,6 +147,30 @@ def _interp_root(x0: float, x1: float, y0: float, y1: float) -> float:
     return float(np.exp(np.log(x0) + t * (np.log(x1) - np.log(x0))))
 
 
+def _response_fn(loop: Any) -> LoopFn | None:
+    """``loop`` as a function of omega (rad/s), or None for values on the grid.
+
+    An object with a ``response(omega)`` method (fts's ``Tf``, ``DTf``, plant views) is
+    evaluated through it. A python-control system is callable too, but at the complex
+    frequency s (or z), not at omega: called with omega it would give L(omega), not
+    L(j omega) (a 1000/s loop had a phase margin of 180 deg); it is evaluated at
+    s = j omega, or z = e^{j omega dt} for a discrete one.
+    """
+    if hasattr(loop, "dt") and hasattr(loop, "frequency_response") and callable(loop):
+        dt = loop.dt
+        if dt is None or dt is False or dt == 0:
+            return lambda w: np.asarray(loop(1j * np.asarray(w)), dtype=complex).ravel()
+        if dt is True:
+            raise InputError("expected a python-control system with a sample time, found "
+                             "dt=True (unspecified)", where="loop")
+        return lambda w: np.asarray(loop(np.exp(1j * np.asarray(w) * float(dt))),
+                                    dtype=complex).ravel()
+    method = getattr(loop, "response", None)
+    if callable(method):
+        return cast(LoopFn, method)
+    return cast(LoopFn, loop) if callable(loop) else None
+
+
 def _grid(omega: ArrayLike) -> NDArray[np.float64]:
     """``omega`` as floats, checked: 1-D, at least two points, positive and increasing."""
     w = np.asarray(omega, dtype=float)
@@ -159,7 +184,12 @@ def _on_grid(fn: LoopFn | None, values: LoopFn | ArrayLike, w: NDArray[np.float6
              name: str) -> NDArray[np.complex128]:
     """The response on the grid (``fn(w)`` or the values given), checked: one finite value
     per frequency."""
-    v = fn(w) if fn is not None else np.asarray(values, dtype=complex)
+    try:
+        v = fn(w) if fn is not None else np.asarray(values, dtype=complex)
+    except (TypeError, ValueError):
+        raise InputError(f"expected a response function of omega (rad/s), a transfer "
+                         f"function or complex values, found {type(values).__name__}",
+                         where=name) from None
     if v.shape != w.shape:
         raise InputError(f"expected {name} of shape {w.shape}, found {v.shape}", where=name)
     if not np.all(np.isfinite(v)):
@@ -172,7 +202,7 @@ class _Loop:
 
     def __init__(self, loop: LoopFn | ArrayLike, omega: ArrayLike):
         w = _grid(omega)
-        self.fn: LoopFn | None = loop if callable(loop) else None
+        self.fn: LoopFn | None = _response_fn(loop)
         L = _on_grid(self.fn, loop, w, "loop")
         self.w, self.L = w, L
         self.logmag = np.log(np.maximum(np.abs(L), 1e-300))
@@ -230,9 +260,11 @@ def loop_margins(loop: LoopFn | ArrayLike, omega: ArrayLike) -> Margins:
 
     Parameters
     ----------
-    loop : callable or (n,) array_like of complex
-        L(j omega) as a function of omega (rad/s; crossings then refined exactly) or its values
-        on ``omega`` (a measured FRF; crossings interpolated).
+    loop : callable, Tf, python-control system or (n,) array_like of complex
+        L(j omega) as a function of omega (rad/s; crossings then refined exactly), an object
+        with a ``response(omega)`` method (fts's ``Tf``), a python-control system (evaluated
+        at s = j omega, or z = e^{j omega dt}), or its values on ``omega`` (a measured FRF;
+        crossings interpolated).
     omega : (n,) array_like, rad/s
         Increasing grid; it must resolve every lightly damped mode
         (see :func:`fts_tool.lti.frequency_grid`).
@@ -242,6 +274,12 @@ def loop_margins(loop: LoopFn | ArrayLike, omega: ArrayLike) -> Margins:
     Margins
         The reported margins (MATLAB conventions above) and every crossing; frequencies in
         rad/s (``*_rad_s``), with Hz properties.
+
+    Raises
+    ------
+    InputError
+        ``omega`` is not an increasing grid of positive frequencies, or the loop's values
+        are not one finite complex number per frequency.
     """
     lp = _Loop(loop, omega)
     wc = lp.gain_crossings()
@@ -338,9 +376,10 @@ def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3
 
     Parameters
     ----------
-    T : callable or (n,) array_like of complex
+    T : callable, Tf, python-control system or (n,) array_like of complex
         The closed loop T(j omega) as a function of omega (rad/s; the crossing is then
-        refined) or its values on ``omega``.
+        refined), an object with a ``response(omega)`` method, a python-control system
+        (evaluated at s = j omega), or its values on ``omega``.
     omega : (n,) array_like, rad/s
         Increasing grid.
     drop_db : float
@@ -361,7 +400,7 @@ def bandwidth_hz(T: LoopFn | ArrayLike, omega: ArrayLike, *, drop_db: float = -3
         raise InputError(f"expected a negative level in dB (MATLAB's -3), found {drop_db!r}",
                          where="drop_db")
     w = _grid(omega)
-    fn = T if callable(T) else None
+    fn = _response_fn(T)
     values = _on_grid(fn, T, w, "T")
     db = 20 * np.log10(np.abs(values))
     dc = 20 * np.log10(abs(fn(np.array([w[0] * 1e-6]))[0])) if fn is not None else db[0]

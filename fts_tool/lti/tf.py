@@ -11,6 +11,7 @@ Series and parallel connections keep the product form when both operands have it
 from __future__ import annotations
 
 import math
+import numbers
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -174,6 +175,8 @@ def _conj_sorted(roots: ArrayLike) -> CArray:
 def _coefficients(p: ArrayLike, name: str) -> Array:
     """Polynomial coefficients checked: at least one, every one a finite real number."""
     try:
+        if isinstance(p, str | bytes):  # "1" would be read as the number 1
+            raise TypeError
         a = np.atleast_1d(np.asarray(p, dtype=float))
     except (TypeError, ValueError):
         raise InputError(f"expected real coefficients, found {p!r}"[:200],
@@ -188,6 +191,9 @@ def _coefficients(p: ArrayLike, name: str) -> Array:
 
 def _delay(delay_s: float) -> float:
     """A delay checked: finite and >= 0 (a negative delay would be a prediction)."""
+    if isinstance(delay_s, bool | np.bool_ | str) or not isinstance(delay_s, numbers.Real):
+        raise InputError(f"expected a delay in s, found {delay_s!r}",
+                         where="transfer function: delay_s")
     t = float(delay_s)
     if not (math.isfinite(t) and t >= 0):
         raise InputError(f"expected a finite delay >= 0 s, found {t:g} s",

@@ -72,7 +72,8 @@ class VerifyOptions:
     seed : int
         Seed of every random draw.
     variations : dict
-        Monte-Carlo half-ranges (see :data:`DEFAULT_VARIATIONS`).
+        Monte-Carlo half-ranges (see :data:`DEFAULT_VARIATIONS`); keys not given keep their
+        defaults.
     progress : callable, optional
         ``progress("Monte-Carlo", done, total)`` (:mod:`fts_tool.progress`) as the samples
         are analysed and then simulated.
@@ -113,6 +114,12 @@ class VerifyOptions:
     harmonics: int = 1
     surface: Surface | None = None
     feed_m: float = 5e-6
+
+    def __post_init__(self) -> None:
+        # variations given in part keep the defaults of the others (the Monte-Carlo reads
+        # every key)
+        if isinstance(self.variations, dict):
+            self.variations = {**DEFAULT_VARIATIONS, **self.variations}
 
     @property
     def reference_frequency_hz(self) -> float:

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from ..errors import InputError
 from ..sim import PERIODIC, SCENARIOS
 from ..sim.periodic import MAX_HARMONICS
-from .common import VerifyOptions
+from .common import DEFAULT_VARIATIONS, VerifyOptions
 
 __all__ = ["validate_options", "MAX_MONTE_CARLO", "MAX_DURATION_S", "MAX_RATE_HZ",
            "MAX_DELAY_SAMPLES"]
@@ -39,6 +40,31 @@ def _show(x: object) -> str:
     """The value as a message shows it: ``:g`` for a number, ``repr`` for anything else (every
     message is built before the checks run, so formatting must not fail on a bad value)."""
     return format(x, "g") if _real(x) else repr(x)
+
+
+# VerifyOptions fields fts verify has no flag for
+_PYTHON_ONLY = ("variations", "disturbance_amplitude")
+
+
+def _variation_checks(var: Any) -> list[tuple[bool, str, str]]:
+    """The Monte-Carlo half-ranges: known keys, relative ones in [0, 1), the payload mass
+    a pair 0 < lo <= hi (a KeyError deep in the Monte-Carlo had been the message)."""
+    if not isinstance(var, dict):
+        return [(False, "variations", f"expected a mapping of variations, found "
+                 f"{type(var).__name__}")]
+    unknown = sorted(set(var) - set(DEFAULT_VARIATIONS))
+    out = [(not unknown, "variations", f"unknown variation(s) {unknown}; expected: "
+            f"{', '.join(DEFAULT_VARIATIONS)}")]
+    for k, v in var.items():
+        if k == "mass_kg":
+            ok = (isinstance(v, list | tuple) and len(v) == 2 and all(_finite(x) for x in v)
+                  and 0 < v[0] <= v[1])
+            out.append((ok, "variations", f"expected mass_kg as (lo, hi) factors, 0 < lo <= "
+                        f"hi, found {v!r}"))
+        elif k in DEFAULT_VARIATIONS:
+            out.append((_finite(v) and 0 <= v < 1, "variations",
+                        f"expected {k} as a relative half-range in [0, 1), found {_show(v)}"))
+    return out
 
 
 def validate_options(opts: VerifyOptions) -> None:
@@ -73,8 +99,10 @@ def validate_options(opts: VerifyOptions) -> None:
     """
     checks = [
         (all(s in ALL_SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0,
-         "scenario", f"unknown scenario in {list(opts.scenarios)}; expected "
-         f"{', '.join(ALL_SCENARIOS)}"),
+         "scenario", (f"unknown scenario in {list(opts.scenarios)}; expected "
+                      f"{', '.join(ALL_SCENARIOS)}" if opts.scenarios else
+                      f"expected at least one scenario of {', '.join(ALL_SCENARIOS)}, "
+                      "found none")),
         (opts.frequency_hz is None or (_finite(opts.frequency_hz) and opts.frequency_hz > 0),
          "frequency_hz",
          f"expected a positive, finite frequency, found {_show(opts.frequency_hz)} Hz"),
@@ -115,10 +143,16 @@ def validate_options(opts: VerifyOptions) -> None:
         (opts.hold_delay_s is None or (_finite(opts.hold_delay_s) and opts.hold_delay_s >= 0),
          "hold_delay_s", f"expected a non-negative, finite hold delay, found "
          f"{_show(opts.hold_delay_s)} s"),
+        (_finite(opts.disturbance_amplitude) and opts.disturbance_amplitude >= 0,
+         "disturbance_amplitude", f"expected a non-negative, finite disturbance, found "
+         f"{_show(opts.disturbance_amplitude)}"),
+        *_variation_checks(opts.variations),
     ]
     for ok, name, message in checks + _periodic_checks(opts):
         if not ok:
-            raise InputError(message, where="${" + name + "}")
+            # options only Python sets are named bare (the CLI has no flag to render)
+            where = name if name in _PYTHON_ONLY else "${" + name + "}"
+            raise InputError(message, where=where)
 
 
 def _periodic_checks(opts: VerifyOptions) -> list[tuple[bool, str, str]]:

@@ -29,10 +29,14 @@ own limits are given (``dob_gain_margin_min`` ...) or ``inner_loop_margins = fal
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+import numpy as np
+
+from .._args import expect_path
 from ..artefacts import IffSpecs, PidSpecs
 from ..errors import InputError
 from ..io import read_toml
@@ -190,7 +194,9 @@ _VALID = [f.name for f in fields(Requirements) if f.name not in ("scenarios", "s
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    # any real number (numpy's too), not a bool
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(float(value)):
         raise InputError(f"expected a finite number, found {value!r}", where=where)
     return float(value)
 
@@ -214,9 +220,9 @@ def _limit(key: str, x: float, where: str) -> float:
 
 def _value(key: str, value: Any, where: str) -> float | bool:
     if key == "inner_loop_margins":
-        if not isinstance(value, bool):
+        if not isinstance(value, bool | np.bool_):
             raise InputError(f"expected true or false, found {value!r}", where=where)
-        return value
+        return bool(value)
     return _limit(key, _number(value, where), where)
 
 
@@ -291,8 +297,9 @@ def load_requirements(path: str | os.PathLike[str]) -> Requirements:
     ------
     InputError
         The file is missing or not TOML, a key is unknown (the valid keys are listed) or a value
-        is of the wrong type or range.
+        is of the wrong type or range; ``path`` is not a path (an InputTypeError).
     """
+    expect_path(path)
     where = str(path)
     table = only_table(read_toml(path), "requirements", where)
     values: dict[str, Any] = {}

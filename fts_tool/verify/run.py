@@ -158,7 +158,7 @@ def check(plant: Plant | Sequence[Plant], controller: Controller,
                          f"{len(plants)} plants", where="${plant}")
     opts = checked_fields(options or VerifyOptions())
     validate_options(opts)
-    check_workers(workers)
+    workers = check_workers(workers)
     if controller.strategy == "iff" and PERIODIC in opts.scenarios:
         raise InputError("the periodic scenario runs the feedback loop (PID, DOB, feedforward "
                          "and a repetitive controller); found an IFF controller",
