@@ -198,8 +198,12 @@ class LoopSystems:
         (C + F) P/(1 + L); with the DOB ``"pid+ff+dob"`` (or ``"pid+dob"``) =
         (C + F) P/(1 - Q + P (C + Q/P_m)).
     sample_rate_hz : float
+        The loop's rate, Hz (``dt`` = 1/``sample_rate_hz``).
     computation_delay_samples : int
+        m: samples from measurement to the command's application.
     hold_delay_s : float
+        The part of the plant model's delay that is the hold it was identified through, s
+        (taken out before the exact hold adds its own).
     """
 
     plant: control.StateSpace
