@@ -141,10 +141,12 @@ def _cli_parameters() -> set[str]:
 
     import fts_tool.cli  # noqa: F401  (registers the commands)
     from fts_tool.cli import app
+    from fts_tool.cli.common import FIELD_FLAGS
 
     names: set[str] = set()
     for cmd in app.registered_commands:
         names |= set(inspect.signature(cmd.callback).parameters)
+        names |= set(FIELD_FLAGS.get(cmd.callback.__name__, {}))
     return names
 
 

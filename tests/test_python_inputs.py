@@ -323,3 +323,19 @@ def test_a_path_for_the_validation_record() -> None:
 def test_no_scenario(plant: fts.Plant, controller: fts.Controller) -> None:
     _raises(lambda: fts.check(plant, controller, options=fts.VerifyOptions(scenarios=[])),
             "scenario: expected at least one scenario of sine")
+
+
+def test_verify_fields_named_by_their_python_names() -> None:
+    # from Python the field the user set is named (it had been the CLI's "noise", "feed",
+    # "spindle_rpm"); the command line still renders each as the flag that sets it
+    from fts_tool.cli.common import flag_names
+    from fts_tool.cli.verify import verify_cmd
+    from fts_tool.verify.options import validate_options
+
+    flags = flag_names(verify_cmd)
+    for field, value, flag in (("noise_rms", -1.0, "--noise"), ("feed_m", -1.0, "--feed"),
+                               ("spindle_hz", -1.0, "--spindle-rpm")):
+        with pytest.raises(fts.InputError) as info:
+            validate_options(fts.VerifyOptions(scenarios=("periodic",), **{field: value}))
+        assert info.value.one_line().startswith(f"{field}: ")
+        assert info.value.render(flags).startswith(f"{flag}: ")

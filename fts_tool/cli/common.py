@@ -116,6 +116,13 @@ def error_line(message: str) -> None:
     stream.write(f"fts: error: {' '.join(message.split())}\n")
 
 
+# command -> {library field: the flag that sets it}, for fields whose option has another
+# name (the library names its fields in messages; the user typed the flag)
+FIELD_FLAGS: dict[str, dict[str, str]] = {
+    "verify_cmd": {"noise_rms": "--noise", "feed_m": "--feed", "spindle_hz": "--spindle-rpm"},
+}
+
+
 def _flag_names(fn: Callable[..., Any]) -> tuple[dict[str, str], list[str]]:
     """Python parameter name -> its long flag, and the names of the positional arguments."""
     flags: dict[str, str] = {}
@@ -127,6 +134,9 @@ def _flag_names(fn: Callable[..., Any]) -> tuple[dict[str, str], list[str]]:
             flags[name] = decls[0].split("/")[0] if decls else "--" + name.replace("_", "-")
         elif isinstance(d, ArgumentInfo):
             args.append(name)
+    # library fields a command sets under another name (verify's --noise sets noise_rms)
+    for field, flag in FIELD_FLAGS.get(fn.__name__, {}).items():
+        flags.setdefault(field, flag)
     return flags, args
 
 

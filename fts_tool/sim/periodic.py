@@ -166,7 +166,7 @@ def _check_periodic(sample_rate_hz: float, frequency_hz: float, revolutions: int
                     harmonics: int) -> int:
     if not (math.isfinite(frequency_hz) and frequency_hz > 0):
         raise InputError(f"expected a positive, finite revolution frequency, found "
-                         f"{frequency_hz} Hz", where="${spindle_rpm}")
+                         f"{frequency_hz} Hz", where="${spindle_hz}")
     if not 1 <= harmonics <= MAX_HARMONICS:
         raise InputError(f"expected 1 to {MAX_HARMONICS} harmonics, found {harmonics}",
                          where="${harmonics}")
@@ -184,7 +184,7 @@ def _check_periodic(sample_rate_hz: float, frequency_hz: float, revolutions: int
                          "are simulated", where="${revolutions}")
     if sample_rate_hz / frequency_hz < 8:
         raise InputError(f"expected at least 8 samples per revolution, found "
-                         f"{sample_rate_hz / frequency_hz:.3g}", where="${spindle_rpm}")
+                         f"{sample_rate_hz / frequency_hz:.3g}", where="${spindle_hz}")
     return n
 
 

@@ -150,7 +150,7 @@ def tool_path(surface: Surface, t: Array, frequency_hz: float, feed_m: float
     """
     if not (math.isfinite(feed_m) and feed_m >= 0):
         raise InputError(f"expected a non-negative feed per revolution, found {feed_m} m",
-                         where="${feed}")
+                         where="${feed_m}")
     r0 = surface.aperture_radius_m
     revs = frequency_hz * float(t[-1]) if t.size else 0.0
     inner = r0 - feed_m * revs

@@ -91,11 +91,10 @@ def validate_options(opts: VerifyOptions) -> None:
     Raises
     ------
     InputError
-        The first value out of bounds or not a number, with ``where`` naming the option as
-        ``fts verify`` names it, so that the CLI renders it as the flag: the field's name
-        (``${frequency_hz}``, ``${seed}``, ...), except ``${noise}`` for ``noise_rms``,
-        ``${feed}`` for ``feed_m`` and ``${spindle_rpm}`` for ``spindle_hz`` (whose message
-        gives the speed in Hz and rpm).
+        The first value out of bounds or not a number, with ``where`` naming the field
+        (``${frequency_hz}``, ``${noise_rms}``, ...; the CLI renders each as the flag that
+        sets it, the spindle's message giving the speed in Hz and rpm); the fields only
+        Python sets (``variations``, ``disturbance_amplitude``) bare.
     """
     checks = [
         (all(s in ALL_SCENARIOS for s in opts.scenarios) and len(opts.scenarios) > 0,
@@ -118,7 +117,7 @@ def validate_options(opts: VerifyOptions) -> None:
         (opts.saturation is None or (_finite(opts.saturation) and opts.saturation >= 0),
          "saturation", f"expected a non-negative command limit, found "
          f"{_show(opts.saturation)}"),
-        (_finite(opts.noise_rms) and 0 <= opts.noise_rms, "noise",
+        (_finite(opts.noise_rms) and 0 <= opts.noise_rms, "noise_rms",
          f"expected a finite, non-negative noise RMS (output units), found "
          f"{_show(opts.noise_rms)}"),
         (_within(opts.monte_carlo, 0, MAX_MONTE_CARLO), "monte_carlo",
@@ -163,14 +162,14 @@ def _periodic_checks(opts: VerifyOptions) -> list[tuple[bool, str, str]]:
                if isinstance(hz, int | float) and not isinstance(hz, bool) else _show(hz))
     return [
         (opts.spindle_hz is None or (_finite(opts.spindle_hz) and opts.spindle_hz > 0),
-         "spindle_rpm", f"expected a positive, finite spindle speed, found {spindle}"),
+         "spindle_hz", f"expected a positive, finite spindle speed, found {spindle}"),
         (_within(opts.revolutions, 3, MAX_REVOLUTIONS), "revolutions",
          f"expected 3 to {MAX_REVOLUTIONS} revolutions, found {_show(opts.revolutions)}"),
         (_within(opts.harmonics, 1, MAX_HARMONICS), "harmonics",
          f"expected 1 to {MAX_HARMONICS} harmonics, found {_show(opts.harmonics)}"),
         (opts.surface is None or opts.harmonics == 1, "harmonics",
          "expected harmonics or a surface, found both (a surface's tool path has its own)"),
-        (_finite(opts.feed_m) and 0 <= opts.feed_m <= MAX_FEED_M, "feed",
+        (_finite(opts.feed_m) and 0 <= opts.feed_m <= MAX_FEED_M, "feed_m",
          f"expected a feed per revolution in [0, {MAX_FEED_M:g}] m, found "
          f"{_show(opts.feed_m)} m"),
         (not opts.monte_carlo or not opts.scenarios or opts.scenarios[0] != PERIODIC, "monte_carlo",

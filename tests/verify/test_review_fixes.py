@@ -43,13 +43,13 @@ def test_spread_only_unmeasured_values():
 # --- validate_options: a non-number is an InputError naming the option --------------------
 
 _NOT_NUMBERS = [
-    ("noise_rms", "abc", "noise"), ("noise_rms", None, "noise"),
+    ("noise_rms", "abc", "noise_rms"), ("noise_rms", None, "noise_rms"),
     ("hysteresis", "0.1", "hysteresis"), ("monte_carlo", "3", "monte_carlo"),
     ("seed", "1", "seed"), ("open_loop_unstable_poles", "1", "open_loop_unstable_poles"),
     ("open_loop_integrators", [1], "open_loop_integrators"),
     ("computation_delay_samples", "2", "computation_delay_samples"),
     ("revolutions", "10", "revolutions"), ("harmonics", None, "harmonics"),
-    ("feed_m", "5um", "feed"), ("spindle_hz", "x", "spindle_rpm"),
+    ("feed_m", "5um", "feed_m"), ("spindle_hz", "x", "spindle_hz"),
 ]
 
 
