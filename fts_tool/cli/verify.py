@@ -374,7 +374,7 @@ def _plant_table(pv: Any, title: str, unit: str = "m") -> Any:
         for sc, v in by.items():
             _tracking_row(t, name, sc, v, unit)
     for name, v in (m.periodic or {}).items():
-        _periodic_rows(t, name, v)
+        _periodic_rows(t, name, v, unit)
     mc = m.monte_carlo
     if mc is not None:
         t.add_row("Monte-Carlo stable fraction", f"{mc.stable_fraction:.3f}", "")
@@ -403,19 +403,22 @@ def _tracking_row(t: Any, name: str, sc: str, v: Any, unit: str = "m") -> None:
                   f"% / ms ({s.settling_band_pct:g} % band)")
 
 
-def _periodic_rows(t: Any, name: str, v: Any) -> None:
+def _periodic_rows(t: Any, name: str, v: Any, unit: str = "m") -> None:
     label = f"periodic ({name}, {v.revolutions} rev at {fmt_sig(v.frequency_hz, 4)} Hz)"
     if v.diverged:
         t.add_row(f"{label}: max |error|", "diverged", "")
         return
+    # nm for a length (a diamond-turned surface's scale), else the output's own unit (the
+    # record's fields are in the plant's output unit, whatever their _m names say)
+    scale, shown = (1e9, "nm") if unit == "m" else (1.0, unit)
 
     def nm(x: float | None) -> str:
-        return fmt(x * 1e9 if x is not None else None, ".2f")
+        return fmt(x * scale if x is not None else None, ".2f" if unit == "m" else ".4g")
 
     t.add_row(f"{label}: steady max |error| / RMS", f"{nm(v.max_abs_error_m)} / "
-              f"{nm(v.rms_error_m)}", "nm")
+              f"{nm(v.rms_error_m)}", shown)
     t.add_row("  form error PV / RMS", f"{nm(v.form_error_pv_m)} / {nm(v.form_error_rms_m)}",
-              "nm")
+              shown)
     conv = "never" if v.converged_revolution is None else str(v.converged_revolution)
     ratio = "" if v.error_ratio is None else f"; {v.error_ratio:.4f} x without it"
     t.add_row("  converged from revolution" + ("; error ratio" if ratio else ""),

@@ -266,3 +266,25 @@ def test_an_frf_only_integrating_plant_is_verified_with_the_counts_it_was_design
     r = run_fts("verify", str(p), str(c), "--use-frf", "--open-loop-integrators", "0",
                 "-o", str(tmp_path / "v2.json"), "-q")
     assert r.code == 2 and "--open-loop-integrators" in r.stderr
+
+
+def test_periodic_rows_in_the_output_unit():
+    # the periodic record is in the plant's output unit: nm only for a length (the rows had
+    # said nm and scaled by 1e9 whatever the unit)
+    from types import SimpleNamespace
+
+    from rich.table import Table
+
+    from fts_tool.cli.verify import _periodic_rows
+
+    v = SimpleNamespace(revolutions=10, frequency_hz=100.0, diverged=False,
+                        max_abs_error_m=2e-3, rms_error_m=1e-3, form_error_pv_m=4e-3,
+                        form_error_rms_m=5e-4, converged_revolution=3, error_ratio=None)
+    for unit, value, shown in (("rad", "0.002", "rad"), ("m", "2000000.00", "nm")):
+        t = Table()
+        for col in ("quantity", "value", "unit"):
+            t.add_column(col)
+        _periodic_rows(t, "pid", v, unit)
+        values, units = list(t.columns[1].cells), list(t.columns[2].cells)
+        assert values[0].startswith(value), values
+        assert units[0] == units[1] == shown
