@@ -21,8 +21,7 @@ import numpy as np
 
 from .errors import InputError, InputTypeError
 
-__all__ = ["expect_instance", "expect_instances", "expect_path", "expect_plant",
-           "expect_controller",
+__all__ = ["expect_instance", "expect_instances", "expect_path", "expect_artefact",
            "whole_number", "finite_number", "checked_fields"]
 
 T = TypeVar("T")
@@ -104,54 +103,28 @@ def expect_path(value: Any, name: str = "path") -> Any:
                          where=name)
 
 
-def expect_plant(value: Any, name: str = "plant") -> Any:
-    """``value`` if it is a :class:`~fts_tool.Plant` (imported only when checked).
+def expect_artefact(value: Any, kind: str, name: str | None = None) -> Any:
+    """``value`` if it is the artefact ``kind`` names, else an :class:`InputTypeError`.
 
     Parameters
     ----------
     value : object
         The argument given.
-    name : str
-        The parameter's name.
+    kind : {"plant", "controller"}
+        The artefact expected (its class is imported only when checked: the artefacts
+        import this module).
+    name : str, optional
+        The parameter's name (default: ``kind``).
 
     Returns
     -------
-    Plant
+    Plant or Controller
         ``value``, unchanged.
-
-    Raises
-    ------
-    InputTypeError
-        ``value`` is not a Plant.
     """
-    from .artefacts import Plant
+    from . import artefacts
 
-    return expect_instance(value, Plant, name)
-
-
-def expect_controller(value: Any, name: str = "controller") -> Any:
-    """``value`` if it is a :class:`~fts_tool.Controller` (imported only when checked).
-
-    Parameters
-    ----------
-    value : object
-        The argument given.
-    name : str
-        The parameter's name.
-
-    Returns
-    -------
-    Controller
-        ``value``, unchanged.
-
-    Raises
-    ------
-    InputTypeError
-        ``value`` is not a Controller.
-    """
-    from .artefacts import Controller
-
-    return expect_instance(value, Controller, name)
+    cls: type = artefacts.Plant if kind == "plant" else artefacts.Controller
+    return expect_instance(value, cls, name or kind)
 
 
 def expect_instances(value: Any, cls: type[T], name: str) -> list[T]:

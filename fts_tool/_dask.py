@@ -17,6 +17,7 @@ import re
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
+from ._pool import PoolBase
 from .errors import InputError
 
 __all__ = ["SCHEDULER_ADDRESS", "DaskPool", "is_scheduler_address"]
@@ -46,7 +47,7 @@ def is_scheduler_address(text: str) -> bool:
     return bool(SCHEDULER_ADDRESS.fullmatch(text))
 
 
-class DaskPool:
+class DaskPool(PoolBase):
     """Map batches over the workers of a Dask scheduler, with one payload shipped once.
 
     Parameters
@@ -119,28 +120,6 @@ class DaskPool:
         except OSError as err:
             raise InputError(f"lost the Dask scheduler at {self.address} ({err})",
                              where="${workers}") from None
-
-    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
-        """``[fn(item, payload) for item in items]``, evaluated on the cluster, in order.
-
-        Parameters
-        ----------
-        fn : callable
-            A module-level function of fts (the workers import it by name).
-        items : sequence
-            One argument per call.
-
-        Returns
-        -------
-        list
-            The results in the order of ``items``.
-
-        Raises
-        ------
-        InputError
-            The workers cannot import fts, or the connection to the scheduler was lost.
-        """
-        return list(self.imap(fn, items))
 
     def close(self) -> None:
         """Disconnect from the scheduler (the cluster itself keeps running).

@@ -18,7 +18,7 @@ from typing import Any, Protocol
 
 from .errors import InputError
 
-__all__ = ["MAX_WORKERS", "Pool", "SerialPool", "check_workers", "open_pool"]
+__all__ = ["MAX_WORKERS", "Pool", "PoolBase", "SerialPool", "check_workers", "open_pool"]
 
 MAX_WORKERS = 64
 
@@ -38,7 +38,55 @@ class Pool(Protocol):
         """Release the workers."""
 
 
-class SerialPool:
+class PoolBase:
+    """``map`` from ``imap``, the one way every pool collects its results."""
+
+    def imap(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        """``fn(item, payload)`` for each item, in order (each pool's own).
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function of (item, payload).
+        items : sequence
+            One argument per call.
+
+        Returns
+        -------
+        iterator
+            The results in the order of ``items``.
+
+        Raises
+        ------
+        NotImplementedError
+            In the base class.
+        """
+        raise NotImplementedError
+
+    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
+        """``[fn(item, payload) for item in items]``, in the pool, in order.
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function of (item, payload) (sent by name to other processes).
+        items : sequence
+            One argument per call.
+
+        Returns
+        -------
+        list
+            The results in the order of ``items``.
+
+        Raises
+        ------
+        InputError
+            As the pool's ``imap`` (a Dask cluster that cannot run fts or was lost).
+        """
+        return list(self.imap(fn, items))
+
+
+class SerialPool(PoolBase):
     """``workers = 1``: the tasks run here, one after the other.
 
     Parameters
@@ -68,23 +116,6 @@ class SerialPool:
             The results in the order of ``items``.
         """
         return (fn(item, self._payload) for item in items)
-
-    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
-        """``[fn(item, payload) for item in items]``.
-
-        Parameters
-        ----------
-        fn : callable
-            Any function of (item, payload).
-        items : sequence
-            One argument per call.
-
-        Returns
-        -------
-        list
-            The results in the order of ``items``.
-        """
-        return list(self.imap(fn, items))
 
     def close(self) -> None:
         """Nothing to release.

@@ -26,6 +26,8 @@ from collections.abc import Callable, Iterator, Sequence
 from functools import partial
 from typing import Any
 
+from ._pool import PoolBase
+
 __all__ = ["worker_started", "ProcessPool"]
 
 _PR_SET_PDEATHSIG = 1
@@ -80,7 +82,7 @@ def _pool_call(fn: Callable[[Any, Any], Any], item: Any) -> Any:
     return fn(item, _PAYLOAD["payload"])
 
 
-class ProcessPool:
+class ProcessPool(PoolBase):
     """Map tasks over ``workers`` local processes tied to this one (:func:`worker_started`).
 
     The interface of :class:`fts_tool._dask.DaskPool`: ``payload`` is handed to every worker
@@ -119,23 +121,6 @@ class ProcessPool:
             are done.
         """
         return self._executor.map(partial(_pool_call, fn), list(items))
-
-    def map(self, fn: Callable[[Any, Any], Any], items: Sequence[Any]) -> list[Any]:
-        """``[fn(item, payload) for item in items]``, evaluated in the processes, in order.
-
-        Parameters
-        ----------
-        fn : callable
-            A module-level function (sent to the workers by name).
-        items : sequence
-            One argument per call.
-
-        Returns
-        -------
-        list
-            The results in the order of ``items``.
-        """
-        return list(self.imap(fn, items))
 
     def close(self) -> None:
         """Stop the workers (tasks not started are cancelled).

@@ -31,8 +31,7 @@ from numpy.typing import NDArray
 
 from ._args import (
     checked_fields,
-    expect_controller,
-    expect_plant,
+    expect_artefact,
     finite_number,
     whole_number,
 )
@@ -173,7 +172,7 @@ def controller_blocks(controller: Controller, *, sample_rate_hz: float | None = 
     """
     from .verify.sampling import resolve_loop
 
-    expect_controller(controller)
+    expect_artefact(controller, "controller")
     loop = resolve_loop(controller, _loop_options(sample_rate_hz=sample_rate_hz))
     return {k: _block_ss(b) for k, b in loop.blocks.items()}
 
@@ -244,8 +243,8 @@ def loop_systems(plant: Plant, controller: Controller, *, sample_rate_hz: float 
 
     from .verify.sampling import resolve_loop
 
-    expect_plant(plant)
-    expect_controller(controller)
+    expect_artefact(plant, "plant")
+    expect_artefact(controller, "controller")
     loop = resolve_loop(controller, _loop_options(
         sample_rate_hz=sample_rate_hz, computation_delay_samples=computation_delay_samples,
         hold_delay_s=hold_delay_s))
@@ -292,7 +291,7 @@ def frf_frd(plant: Plant) -> control.FrequencyResponseData:
     """
     import control
 
-    expect_plant(plant)
+    expect_artefact(plant, "plant")
     if plant.frf is None:
         raise InputError("expected a measured 'frf' in the plant, found none", where="${plant}")
     f = np.asarray(plant.frf.freq_hz, float)

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._args import expect_controller, expect_plant
+from ._args import expect_artefact
 from .errors import InputError
 from .lti import (
     ForceLoopPlant,
@@ -85,7 +85,7 @@ def one_channel(plant: Plant, where: str = "${plant}") -> None:
     InputTypeError
         ``plant`` is not a Plant (e.g. a path: load it first).
     """
-    expect_plant(plant)
+    expect_artefact(plant, "plant")
     if plant.model is None and plant.channels:
         names = ", ".join(f"{c.output},{c.input}" for c in plant.channels[:9])
         raise InputError(f"the plant has {len(plant.channels)} channels ({names}"
@@ -198,7 +198,7 @@ def controller_tf(controller: Controller) -> control.TransferFunction:
     InputTypeError
         ``controller`` is not a Controller (e.g. a path or a Plant).
     """
-    expect_controller(controller)
+    expect_artefact(controller, "controller")
     return feedback_model(controller).to_control()
 
 
@@ -280,7 +280,7 @@ def repetitive_filters(controller: Controller) -> RepetitiveFilters:
     InputTypeError
         ``controller`` is not a Controller.
     """
-    expect_controller(controller)
+    expect_artefact(controller, "controller")
     rc = controller.repetitive
     if rc is None or controller.discrete is None:
         raise InputError("expected a repetitive controller ('repetitive') and discrete blocks",

@@ -42,7 +42,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .._args import checked_fields, expect_controller, expect_instance, expect_instances
+from .._args import checked_fields, expect_artefact, expect_instance, expect_instances
 from ..artefacts import Controller, Plant, RepetitiveCheck, RepetitiveDesign
 from ..errors import InfeasibleError, InputError
 from ..lti import (
@@ -541,7 +541,7 @@ def design_repetitive(controller: Controller, plant: Plant | Sequence[Plant],
         raise InputError(f"unknown option {unknown[0]!r}", where="design_repetitive")
     if options is None and "repetitive_hz" not in kwargs:
         raise InputError("expected the revolution frequency", where="${repetitive_hz}")
-    expect_controller(controller)
+    expect_artefact(controller, "controller")
     if options is not None:
         expect_instance(options, RepetitiveOptions, "options")
     o = checked_fields(replace(options, **kwargs) if options is not None
