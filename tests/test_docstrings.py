@@ -3,8 +3,9 @@
 Public = each name in ``__all__`` of :mod:`fts_tool` and of every sub-package that declares
 one, and every module-level function and class without a leading underscore defined in a
 module without one (found by walking the package, so a new module or a new name is checked
-without editing this file). The command-line adapters (:mod:`fts_tool.cli`) are left out:
-their docstrings are typer's ``--help`` text, and the commands are documented in docs/.
+without editing this file). The command modules of :mod:`fts_tool.cli` are left out: their
+public names are the commands, whose docstrings are typer's ``--help`` text (the commands are
+documented in docs/); their shared helpers, :mod:`fts_tool.cli.common`, are checked.
 A function needs a summary, a ``Parameters`` section naming every parameter of its signature
 (and no parameter it does not have), a ``Returns`` (or ``Yields``) section unless it is
 annotated ``-> None``, and a ``Raises`` section when its own code raises. A class needs a
@@ -42,7 +43,10 @@ def public_modules() -> list[str]:
     mods = []
     for m in pkgutil.walk_packages(fts_tool.__path__, "fts_tool."):
         parts = m.name.split(".")[1:]
-        if any(p.startswith("_") for p in parts) or parts[0] == "cli":
+        # the command modules' public names are the typer commands (--help text); the
+        # shared CLI helpers (fts_tool.cli.common) are documented like the library
+        if any(p.startswith("_") for p in parts) or (parts[0] == "cli"
+                                                     and m.name != "fts_tool.cli.common"):
             continue
         mods.append(m.name)
     return sorted(mods)
@@ -140,7 +144,8 @@ def test_the_public_api_is_found() -> None:
     # and module-level names no __all__ exports, down to the FE sub-package
     assert {"fts_tool.ident.vectfit.vector_fit", "fts_tool.mechanism.fe.solve.lowest_modes",
             "fts_tool.workflows.reproduction.control.hurwitz_interval"} <= names
-    assert not any(n.startswith("fts_tool.cli.") and n.count(".") > 2 for n in names)
+    assert "fts_tool.cli.common.boundary" in names
+    assert not any(n.endswith("_cmd") for n in names)
     assert len(OBJECTS) > 500
 
 

@@ -48,7 +48,17 @@ class Terminated(BaseException):
 
 
 def console() -> Console:
-    """Rich console on stderr; plain text without a TTY or with NO_COLOR (rich honours both)."""
+    """Rich console on stderr; plain text without a TTY or with NO_COLOR (rich honours both).
+
+    Made on the first call and shared by the whole process afterwards: summaries, warnings and
+    progress bars all print through it, never on standard output (which is the artefact's).
+
+    Returns
+    -------
+    rich.console.Console
+        The process-wide console on standard error (whatever ``sys.stderr`` is when it writes,
+        so :class:`SafeStream` inside :func:`boundary`), without syntax highlighting.
+    """
     global _console
     if _console is None:
         from rich.console import Console
@@ -111,7 +121,17 @@ class SafeStream:
 
 
 def error_line(message: str) -> None:
-    """The one line of a failed run (dropped if standard error is gone)."""
+    """The one line of a failed run (dropped if standard error is gone).
+
+    Written as ``fts: error: <message>`` through :class:`SafeStream`, so a closed standard error
+    or a dead pipe does not change the exit code.
+
+    Parameters
+    ----------
+    message : str
+        The error text, without the ``fts: error:`` prefix; every run of whitespace (newlines
+        included) becomes one space, so it stays one line.
+    """
     stream = sys.stderr if isinstance(sys.stderr, SafeStream) else SafeStream(sys.stderr)
     stream.write(f"fts: error: {' '.join(message.split())}\n")
 
@@ -148,7 +168,17 @@ _STOPPED_BY: list[int] = []
 
 def committed_run() -> bool:
     """Whether the running command has written its outputs
-    (:func:`fts_tool._files.commits_watched`)."""
+    (:func:`fts_tool._files.commits_watched`).
+
+    Once it has, a signal no longer stops the command (its summary and exit code stay its own).
+
+    Returns
+    -------
+    bool
+        True once an :class:`~fts_tool._files.OutputSet` has committed inside the active
+        ``commits_watched`` block (the one :func:`boundary` opens); False before that, and
+        outside any command run.
+    """
     from .._files import committed
 
     return committed()
@@ -226,10 +256,28 @@ def boundary(fn: F) -> F:
     """The single user-error boundary of a command.
 
     FtsError -> one line on stderr + its exit code (2, or 1 for an unacceptable result);
-    any other exception -> one line "internal error ... (please report)", exit 2;
-    Ctrl-C -> 130; SIGTERM -> 143. Python warnings are captured (:func:`_warnings_shown`):
-    numerical noise is dropped, a warning that says something is printed after the summary
-    as ``warning: ...``; with ``-q``/``--json`` or on an error, none reaches stderr.
+    MemoryError -> one line "out of memory", exit 2; any other exception -> one line
+    "internal error ... (please report)", exit 2; Ctrl-C -> 130; SIGTERM -> 143 (a library
+    error raised while a signal is pending counts as that signal). Python warnings are captured
+    (:func:`_warnings_shown`): numerical noise is dropped, a warning that says something is
+    printed after the summary as ``warning: ...``; with ``-q``/``--json`` or on an error, none
+    reaches stderr. ``${name}`` tokens in an error are rendered as the command's flags, and its
+    input files (the positional arguments) as the paths the user gave.
+
+    Parameters
+    ----------
+    fn : callable
+        The typer command function. Its ``typer.Option`` defaults give the flag of each
+        parameter (see :func:`flag_names`), its ``typer.Argument`` parameters are the input
+        files (guarded against being overwritten by an output); read once, at decoration.
+
+    Returns
+    -------
+    callable
+        ``fn`` wrapped (name, docstring and signature kept by :func:`functools.wraps`, so typer
+        sees the same command). The wrapper returns what ``fn`` returns; every failure ends in
+        ``typer.Exit`` with the code above. While it runs, ``sys.stderr`` is a
+        :class:`SafeStream` and the signal handlers are the command's.
     """
     flags, arguments = _flag_names(fn)
 
@@ -313,10 +361,27 @@ def _warnings_shown(caught: list[warnings.WarningMessage], kwargs: dict[str, Any
 
 @contextmanager
 def progress_bar(quiet: bool, json_out: bool = False) -> Iterator[Progress | None]:
-    """The renderer of the library's ``progress(stage, done, total)`` callbacks
-    (:mod:`fts_tool.progress`): a rich bar per stage on stderr with elapsed time and ETA,
+    """The renderer of the library's ``progress(stage, done, total)`` callbacks.
+
+    See :mod:`fts_tool.progress`: a rich bar per stage on stderr with elapsed time and ETA,
     removed when the command ends. ``None`` (nothing drawn) with ``-q``, ``--json`` or when
-    stderr is not a terminal."""
+    stderr is not a terminal.
+
+    Parameters
+    ----------
+    quiet : bool
+        The command's ``-q``: no bar.
+    json_out : bool, default False
+        The command's ``--json``: no bar.
+
+    Yields
+    ------
+    callable or None
+        ``update(stage, done, total)``, a :data:`fts_tool.progress.Progress` to pass to the
+        library: stages sharing the text before their first ``:`` share one bar (its
+        description becomes the latest stage text), ``done`` of ``total`` steps (a total below
+        1 counts as 1). None when nothing is drawn.
+    """
     if not show(quiet, json_out) or not sys.stderr.isatty():
         yield None
         return
@@ -345,7 +410,19 @@ def progress_bar(quiet: bool, json_out: bool = False) -> Iterator[Progress | Non
 
 
 def artefact_json(model: BaseModel) -> str:
-    """The artefact's JSON text."""
+    """The artefact's JSON text.
+
+    Parameters
+    ----------
+    model : pydantic.BaseModel
+        An artefact model (``Plant``, ``Controller``, ``Report``, ``Mechanism``).
+
+    Returns
+    -------
+    str
+        Indented JSON ending in a newline, schema tag first
+        (:func:`fts_tool.artefacts.dumps_artefact`).
+    """
     from ..artefacts import dumps_artefact
 
     return dumps_artefact(model)
@@ -356,7 +433,34 @@ def declare_outputs(outs: OutputSet, output: Path | str, *, json_out: bool
     """The artefact's target and, with ``--json``, standard output (validated now).
 
     With ``--json`` and no ``-o`` the artefact goes to standard output only: the default file
-    name is not written (it would silently replace a file the user did not name)."""
+    name is not written (it would silently replace a file the user did not name).
+
+    Parameters
+    ----------
+    outs : OutputSet
+        The run's outputs (:class:`fts_tool._files.OutputSet`): both targets are declared in
+        it, so they are checked before the work and written together at its commit.
+    output : pathlib.Path or str
+        The artefact file: the ``-o`` value, or the command's default file name when ``-o`` was
+        not given; ``"-"`` is standard output. Whether ``-o`` was given is what
+        :func:`boundary` recorded (outside it, it counts as given).
+    json_out : bool
+        The command's ``--json``.
+
+    Returns
+    -------
+    artefact : Target
+        Where the artefact is written: standard output with ``--json`` and no ``-o``.
+    json : Target or None
+        Standard output for the JSON copy with ``--json`` and an artefact file; None without
+        ``--json`` or when the artefact itself already goes to standard output.
+
+    Raises
+    ------
+    InputError
+        From :meth:`~fts_tool._files.OutputSet.declare`: a target that cannot be written, is
+        an input of the run, or is already another output.
+    """
     if json_out and not _OUTPUT_GIVEN.get():
         return outs.declare("-", what="artefact (JSON on stdout)"), None
     t = outs.declare(output, what="artefact")
@@ -365,15 +469,48 @@ def declare_outputs(outs: OutputSet, output: Path | str, *, json_out: bool
 
 
 def fmt(value: float | None, spec: str = ".4g", unit: str = "") -> str:
-    """Human formatting; ``None`` margins are infinite."""
+    """Human formatting; ``None`` margins are infinite.
+
+    Parameters
+    ----------
+    value : float or None
+        The number to show; None is a margin that is infinite (no crossover to measure it at).
+    spec : str, default ".4g"
+        Format specification for ``value`` (as in ``format(value, spec)``).
+    unit : str, default ""
+        Unit appended after a space; nothing when empty.
+
+    Returns
+    -------
+    str
+        ``value`` formatted by ``spec``, then the unit (``"0.1235 Hz"``); ``"inf"`` (without
+        the unit) for None.
+    """
     if value is None:
         return "inf"
     return f"{value:{spec}}{(' ' + unit) if unit else ''}"
 
 
 def fmt_sig(value: float | None, digits: int = 5) -> str:
-    """``digits`` significant digits in fixed point (a crossover of 0.02919 Hz is not "0.0",
-    one of 1730.4 Hz not "1.73e+03"); exponent notation only outside [1e-3, 1e7)."""
+    """``digits`` significant digits in fixed point.
+
+    A crossover of 0.02919 Hz is not "0.0", one of 1730.4 Hz not "1.73e+03"; exponent notation
+    only outside [1e-3, 1e7).
+
+    Parameters
+    ----------
+    value : float or None
+        The number to show (any real, converted with ``float``); None means infinite.
+    digits : int, default 5
+        Number of significant digits.
+
+    Returns
+    -------
+    str
+        ``value`` in fixed point with ``digits`` significant digits when 1e-3 <= |value| < 1e7,
+        in ``g`` format with ``digits`` significant digits otherwise; ``"0"``, ``"inf"``,
+        ``"nan"`` (signed as the value is) for zero and non-finite values, ``"inf"`` for None.
+    """
     if value is None:
         return "inf"
     v = float(value)
@@ -386,7 +523,22 @@ def fmt_sig(value: float | None, digits: int = 5) -> str:
 
 
 def fmt_duration(seconds: float | None) -> tuple[str, str]:
-    """A duration as (value, unit) in µs, ms or s, whichever reads best."""
+    """A duration as (value, unit) in µs, ms or s, whichever reads best.
+
+    Parameters
+    ----------
+    seconds : float or None
+        The duration in seconds (a delay margin, for instance); None means infinite.
+
+    Returns
+    -------
+    value : str
+        The duration in the unit, four significant digits (:func:`fmt_sig`); ``"inf"`` for
+        None.
+    unit : str
+        ``"µs"`` below 1 ms, ``"ms"`` below 1 s, ``"s"`` otherwise and for None (by absolute
+        value, so a negative duration is scaled the same way).
+    """
     if seconds is None:
         return "inf", "s"
     if abs(seconds) < 1e-3:
@@ -397,22 +549,65 @@ def fmt_duration(seconds: float | None) -> tuple[str, str]:
 
 
 def given(ctx: typer.Context, name: str) -> bool:
-    """Whether the option of parameter ``name`` was given on the command line (not its
-    default)."""
+    """Whether the option of parameter ``name`` was given on the command line (not its default).
+
+    Parameters
+    ----------
+    ctx : typer.Context
+        The running command's context.
+    name : str
+        The Python parameter name of the option (``frequency_hz``), not its flag.
+
+    Returns
+    -------
+    bool
+        True when the value came from the command line or an environment variable; False when
+        it is the default (or a default map's), or when the command has no such parameter.
+    """
     src = ctx.get_parameter_source(name)
     return src is not None and src.name in ("COMMANDLINE", "ENVIRONMENT")
 
 
 def no_effect(name: str, why: str) -> Exception:
-    """The error for an option the run would ignore: never a silent no-op."""
+    """The error for an option the run would ignore: never a silent no-op.
+
+    Parameters
+    ----------
+    name : str
+        The Python parameter name of the option; the error names it as ``${name}``, which
+        :func:`boundary` renders as the command's flag.
+    why : str
+        When the option does nothing, completing "has no effect ..." (``"without
+        --monte-carlo (it distributes the samples)"``).
+
+    Returns
+    -------
+    Exception
+        An :class:`fts_tool.errors.InputError` (exit code 2) for the caller to raise; it is
+        not raised here.
+    """
     from ..errors import InputError
 
     return InputError(f"has no effect {why}", where="${" + name + "}")
 
 
 def refuse_unused(ctx: typer.Context, unused: dict[str, str]) -> None:
-    """:func:`no_effect` for the first option given of ``unused`` (parameter name -> why it
-    has no effect)."""
+    """:func:`no_effect` for the first option given of ``unused``.
+
+    Parameters
+    ----------
+    ctx : typer.Context
+        The running command's context (what was given is decided by :func:`given`).
+    unused : dict of str to str
+        Parameter name -> why it has no effect in this run, checked in order; options left at
+        their default are fine.
+
+    Raises
+    ------
+    InputError
+        For the first option of ``unused`` that was given on the command line or by an
+        environment variable.
+    """
     for name, why in unused.items():
         if given(ctx, name):
             raise no_effect(name, why)
@@ -422,7 +617,30 @@ FIGURE_FORMATS = ("png", "svg", "pdf")
 
 
 def declare_figure(outs: OutputSet, path: Path | str, *, what: str = "plot") -> Target:
-    """A figure output, its format from the suffix (none: PNG), checked before the work."""
+    """A figure output, its format from the suffix (none: PNG), checked before the work.
+
+    Parameters
+    ----------
+    outs : OutputSet
+        The run's outputs (:class:`fts_tool._files.OutputSet`); the figure is declared in it
+        and written at its commit.
+    path : pathlib.Path or str
+        The figure file as the user gave it: ``.png``, ``.svg`` or ``.pdf`` (any case), or no
+        suffix for PNG.
+    what : str, default "plot"
+        What the file is, in error messages (``"convergence figure"``).
+
+    Returns
+    -------
+    Target
+        The validated target; :func:`figure_format` gives its format.
+
+    Raises
+    ------
+    InputError
+        The suffix is another one; or (from :meth:`~fts_tool._files.OutputSet.declare`) the
+        path cannot be written, is an input of the run, or is already another output.
+    """
     from ..errors import InputError
 
     fmt_ = Path(path).suffix.lstrip(".").lower()
@@ -439,9 +657,35 @@ ChannelOpt = typer.Option([], "--channel", metavar="OUT,IN", help="Channel of a 
 
 def pick_channels(plants: list[Any], channel: list[str], labels: list[str]
                   ) -> tuple[list[Any], list[str]]:
-    """The single-channel plants ``channel`` names (:meth:`fts_tool.artefacts.Plant.channel`):
-    one spec for every plant, or one per plant; the plants as given without one. With them
-    their labels, each a channel's as ``file (y2,u1)`` (what tune records and verify names)."""
+    """The single-channel plants ``channel`` names (:meth:`fts_tool.artefacts.Plant.channel`).
+
+    One spec for every plant, or one per plant; the plants as given without one. With them
+    their labels, each a channel's as ``file (y2,u1)`` (what tune records and verify names).
+
+    Parameters
+    ----------
+    plants : list of Plant
+        The loaded plants, in the order given.
+    channel : list of str
+        The ``--channel`` values, each ``OUT,IN`` by names (``y2,u1``) or 1-based numbers
+        (``2,1``); empty to keep the plants as they are.
+    labels : list of str
+        One label per plant (the file it was read from), in the same order.
+
+    Returns
+    -------
+    plants : list of Plant
+        The chosen channel of each plant; ``plants`` itself when ``channel`` is empty.
+    labels : list of str
+        Each label followed by its channel by name, ``file (y2,u1)``; ``labels`` itself when
+        ``channel`` is empty.
+
+    Raises
+    ------
+    InputError
+        ``channel`` holds neither one spec nor one per plant; or (from ``Plant.channel``) a
+        plant has a single channel, or none that the spec names.
+    """
     from ..errors import InputError
 
     if not channel:
@@ -467,34 +711,103 @@ def _channel_name(plant: Any, spec: str) -> str:
 
 
 def figure_format(target: Target) -> str:
-    """The format of a figure declared by :func:`declare_figure`."""
+    """The format of a figure declared by :func:`declare_figure`.
+
+    Parameters
+    ----------
+    target : Target
+        The figure's target, as :func:`declare_figure` returned it.
+
+    Returns
+    -------
+    str
+        ``"png"``, ``"svg"`` or ``"pdf"``: the lower-case suffix of the path as given, ``"png"``
+        when it has none.
+    """
     return Path(target.given).suffix.lstrip(".").lower() or "png"
 
 
 def flag_names(command: Callable[..., Any]) -> dict[str, str]:
-    """``command``'s parameter names and their long flags: how a library that stores texts
-    naming its parameters names them for this command's user."""
+    """``command``'s parameter names and their long flags.
+
+    How a library that stores texts naming its parameters (``${name}``) names them for this
+    command's user.
+
+    Parameters
+    ----------
+    command : callable
+        The typer command function (bare or wrapped by :func:`boundary`).
+
+    Returns
+    -------
+    dict of str to str
+        Each option's parameter name -> its first long flag (``"--spindle-rpm"``; without a
+        declared long flag, ``--`` and the name with hyphens for underscores), and the library
+        fields the command sets under another flag (:data:`FIELD_FLAGS`). Positional arguments
+        are not in it. A new dict, for the caller to keep.
+    """
     return dict(_flag_names(command)[0])
 
 
 def with_flags(text: str, command: Callable[..., Any]) -> str:
-    """A library message for the terminal: its ``${name}`` tokens as ``command``'s flags, on
-    one line."""
+    """A library message for the terminal: its ``${name}`` tokens as ``command``'s flags, on one
+    line.
+
+    Parameters
+    ----------
+    text : str
+        A message (a note or warning) from the library, which names parameters as ``${name}``.
+    command : callable
+        The typer command whose flags the names become (:func:`flag_names`).
+
+    Returns
+    -------
+    str
+        ``text`` with each token that is a parameter of ``command`` replaced by its flag and
+        any other token by its bare name (:func:`fts_tool.errors.render_names`), every run of
+        whitespace collapsed to one space.
+    """
     from ..errors import render_names
 
     return " ".join(render_names(text, _flag_names(command)[0]).split())
 
 
 def parse_workers(text: str) -> int | str:
-    """``--workers`` of optimize and verify: a number of processes, or a Dask scheduler
-    address (checked by the library, :func:`fts_tool._pool.check_workers`, which names the
-    option)."""
+    """``--workers`` of optimize and verify: a number of processes, or a Dask scheduler address.
+
+    The value is checked by the library (:func:`fts_tool._pool.check_workers`, which names the
+    option), not here.
+
+    Parameters
+    ----------
+    text : str
+        The option's text, as typed.
+
+    Returns
+    -------
+    int or str
+        The number when the stripped text is an optionally signed decimal integer, otherwise
+        the stripped text itself (a scheduler address such as ``tcp://host:8786``).
+    """
     t = text.strip()
     return int(t) if re.fullmatch(r"[+-]?[0-9]+", t) else t
 
 
 def show(quiet: bool, json_out: bool) -> bool:
-    """Whether the summary is printed (not with -q or --json)."""
+    """Whether the summary is printed (not with -q or --json).
+
+    Parameters
+    ----------
+    quiet : bool
+        The command's ``-q``.
+    json_out : bool
+        The command's ``--json`` (standard output carries the JSON instead).
+
+    Returns
+    -------
+    bool
+        True when neither is set; it also decides progress bars and shown warnings.
+    """
     return not (quiet or json_out)
 
 
